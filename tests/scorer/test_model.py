@@ -1,0 +1,70 @@
+import numpy as np
+import pytest
+
+from gopi_geo.scorer.model import CandidateScorer, GBRanker, mean_top1_distance, target_distribution, top1_hit_rate
+
+
+def _toy(n_cases=60, n_cand=12, seed=0):
+    """Candidates whose distance to the reference is a noisy function of descriptor 0 and of the mean
+    height of their local points: a learnable ranking."""
+    rng = np.random.default_rng(seed)
+    N = n_cases * n_cand
+    X = rng.normal(size=(N, 5)).astype(np.float32)
+    P = rng.normal(size=(N, 16, 3)).astype(np.float32)
+    P[:, :, 2] += rng.normal(size=(N, 1))
+    dist = np.abs(X[:, 0]) + 0.5 * np.abs(P[:, :, 2].mean(1)) + 0.05 * rng.random(N)
+    groups = np.repeat(np.arange(n_cases), n_cand)
+    return X, P, groups, dist.astype(np.float32)
+
+
+def test_target_distribution_sums_to_one_per_case():
+    t = target_distribution(np.array([0.0, 1.0, 0.5, 0.2]), np.array([0, 0, 1, 1]), 0.5)
+    np.testing.assert_allclose([t[:2].sum(), t[2:].sum()], [1.0, 1.0])
+    assert t[0] > t[1] and t[3] > t[2]
+
+
+def test_scorer_training_reduces_loss_and_ranks():
+    X, P, g, d = _toy()
+    m = CandidateScorer(hidden=32, epochs=1, seed=0).fit(X, P, g, d)
+    first = m.loss(X, P, g, d)
+    m = CandidateScorer(hidden=32, epochs=30, patience=30, seed=0).fit(X, P, g, d)
+    assert m.loss(X, P, g, d) < first
+    assert m.history_.train_loss[-1] < m.history_.train_loss[0]
+    s = m.score(X, P)
+    rand = np.random.default_rng(1).random(len(d))
+    assert mean_top1_distance(s, d, g) < 0.6 * mean_top1_distance(rand, d, g)
+    assert top1_hit_rate(s, d, g) > 0.3
+
+
+def test_scorer_save_load_identical(tmp_path):
+    X, P, g, d = _toy(20, 6)
+    m = CandidateScorer(hidden=16, epochs=3, seed=3, feature_names=("a", "b", "c", "d", "e")).fit(X, P, g, d)
+    m.save(tmp_path / "s.pt")
+    m2 = CandidateScorer.load(tmp_path / "s.pt")
+    np.testing.assert_array_equal(m.score(X, P), m2.score(X, P))
+    assert m2.feature_names == ("a", "b", "c", "d", "e")
+
+
+def test_scorer_is_deterministic():
+    X, P, g, d = _toy(20, 6)
+    a = CandidateScorer(hidden=16, epochs=3, seed=5).fit(X, P, g, d).score(X, P)
+    b = CandidateScorer(hidden=16, epochs=3, seed=5).fit(X, P, g, d).score(X, P)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_gb_ranker_fit_score_save_load(tmp_path):
+    X, P, g, d = _toy()
+    m = GBRanker(max_iter=100).fit(X, None, g, d)
+    s = m.score(X)
+    rand = np.random.default_rng(1).random(len(d))
+    assert mean_top1_distance(s, d, g) < mean_top1_distance(rand, d, g)
+    m.save(tmp_path / "gb.pkl")
+    np.testing.assert_array_equal(GBRanker.load(tmp_path / "gb.pkl").score(X), s)
+
+
+def test_unfitted_and_bad_shapes_raise():
+    from gopi_geo.errors import GopiInputError
+    with pytest.raises(GopiInputError, match="not fitted"):
+        CandidateScorer().score(np.zeros((2, 3)))
+    with pytest.raises(GopiInputError, match="X: expected shape"):
+        CandidateScorer().fit(np.zeros(3), None, np.zeros(3), np.zeros(3))
