@@ -33,6 +33,14 @@ def bench():
     """The synthetic benchmark: generate, show, compare, performance."""
 
 
+from .bench.cli_compare import compare_cmd as _bench_compare  # noqa: E402
+bench.add_command(_bench_compare)
+
+
+from .bench.generator.cli import make_cmd as _bench_make, show_cmd as _bench_show  # noqa: E402
+bench.add_command(_bench_make); bench.add_command(_bench_show)  # noqa: E702
+
+
 @main.command()
 @click.argument("case_dir", type=click.Path(path_type=Path), default=EXAMPLE_CASE)
 @click.option("--out", type=click.Path(path_type=Path), default=Path("runs/inspect.png"), show_default=True,

@@ -1,0 +1,128 @@
+"""Dataset planning and writing: splits, case numbering, workers, resumability, manifest.
+
+Case ``i`` of split ``s`` is view ``v`` of scene ``j`` where scenes of split ``s`` are numbered
+0, 1, ... and scene j has ``views_per_scene(seed, s, j)`` in {1, 2, 3} views (the split's last scene
+is cut to fit). Scene ids are per split, so scenes never straddle splits. A case's content depends
+only on (seed, split, i) — not on the number of workers, on the order of work or on resuming.
+A case folder is written to a temporary name and renamed when complete, so a folder that exists
+is finished; re-running skips it.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .generate import SPLITS, GeneratorConfig, generate_scene
+
+BLOCK = 4096
+
+
+def views_per_scene(seed: int, split: str, scene: int) -> int:
+    """Number of views (1-3) of scene ``scene`` of ``split``."""
+    b, r = divmod(scene, BLOCK)
+    draws = np.random.default_rng(np.random.SeedSequence([seed, SPLITS.index(split), 777, b])).integers(1, 4, BLOCK)
+    return int(draws[r])
+
+
+def plan_split(seed: int, split: str, n: int) -> list[tuple[int, int, int]]:
+    """[(scene, first case index, n_views)] covering cases 0..n-1 of ``split``."""
+    out, i, j = [], 0, 0
+    while i < n:
+        b, r = divmod(j, BLOCK)
+        if r == 0:
+            draws = np.random.default_rng(np.random.SeedSequence([seed, SPLITS.index(split), 777, b])).integers(1, 4, BLOCK)
+        k = min(int(draws[r]), n - i)
+        out.append((j, i, k))
+        i += k
+        j += 1
+    return out
+
+
+def case_name(split: str, i: int) -> str:
+    return f"{split}/{split}_{i:06d}"
+
+
+def write_scene(out: str, seed: int, split: str, scene: int, first: int, n_views: int, cfg: GeneratorConfig) -> int:
+    """Generate one scene and write its cases (skipping finished ones). Returns the number written."""
+    from gopi_geo.io import save_case
+
+    out = Path(out)
+    names = [case_name(split, first + v) for v in range(n_views)]
+    if all((out / nm).is_dir() for nm in names):
+        return 0
+    cases = generate_scene(seed, split, scene, n_views, cfg)
+    written = 0
+    for nm, (case, ref) in zip(names, cases):
+        final = out / nm
+        if final.is_dir():
+            continue
+        ref.extra["case"] = nm
+        tmp = final.parent / f".tmp_{final.name}_{os.getpid()}"
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        case.name = final.name
+        save_case(case, tmp, ref)
+        os.replace(tmp, final)
+        written += 1
+    return written
+
+
+def _work(args):
+    return write_scene(*args)
+
+
+def make_dataset(out, n_train: int, n_val: int, n_test: int, seed: int = 0, workers: int = 1,
+                 cfg: GeneratorConfig = GeneratorConfig(), progress: bool = True) -> dict:
+    """Generate (or finish) a dataset under ``out``; returns the manifest (also written to out/manifest.json)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    counts = {"train": n_train, "val": n_val, "test": n_test}
+    plans = {s: plan_split(seed, s, n) for s, n in counts.items()}
+    manifest = {
+        "generator": "gopi_geo.bench.generator", "generator_version": __version__, "seed": seed,
+        "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items() if k != "nthreads"},
+        "splits": {s: [case_name(s, i) for i in range(n)] for s, n in counts.items()},
+        "scenes": {s: [{"scene_id": f"{s}_{j:06d}", "cases": [case_name(s, i0 + v) for v in range(k)]} for j, i0, k in plans[s]]
+                   for s in SPLITS},
+        "note": "tune methods on val, never on test; views of one scene stay in one split",
+    }
+    mpath = out / "manifest.json"
+    if mpath.exists():
+        old = json.loads(mpath.read_text())
+        if old.get("seed") != seed or old.get("config") != manifest["config"] or old.get("generator_version") != __version__:
+            from gopi_geo.errors import GopiInputError
+
+            raise GopiInputError(str(mpath), "exists with a different seed, configuration or generator version; use another --out")
+    mpath.write_text(json.dumps(manifest, indent=1))
+    for s in SPLITS:
+        (out / s).mkdir(exist_ok=True)
+    jobs = [(str(out), seed, s, j, i0, k) for s in SPLITS for j, i0, k in plans[s]
+            if not all((out / case_name(s, i0 + v)).is_dir() for v in range(k))]
+    total = sum(counts.values())
+    todo = sum(j[-1] for j in jobs)
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, initial=total - todo, unit="case", disable=not progress, smoothing=0.05)
+    t0 = time.time()
+    if workers <= 1:
+        for j in jobs:
+            write_scene(*j, cfg)
+            bar.update(j[-1])
+    else:
+        import multiprocessing as mp
+
+        wcfg = replace(cfg, nthreads=1)
+        with mp.get_context("spawn").Pool(workers) as pool:
+            for n, j in zip(pool.imap(_work, [j + (wcfg,) for j in jobs], chunksize=1), jobs):
+                bar.update(j[-1])
+    bar.close()
+    manifest["last_run"] = {"cases_generated": todo, "seconds": round(time.time() - t0, 2), "workers": workers}
+    mpath.write_text(json.dumps(manifest, indent=1))
+    return manifest
