@@ -1,0 +1,120 @@
+"""Batch feasibility checks of N candidate poses of one furniture against an analysed scene.
+
+Every check takes (scene geometry, furniture geometry, t (N, 3), yaw (N,)) and returns per-pose
+arrays: ``passed`` (N,) bool and the measured ``value`` (N,) float (plus check-specific extras).
+World z up, metres, radians. Build the furniture geometry once with ``prepare_furniture``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .collision import (CollisionCheck, FreeSpaceCheck, FurnitureGeometry, check_collision, check_free_space,
+                        check_poses, pose_points)
+from .frustum import frustum_signed_distances
+from .planes import plane_height_at
+from .projection import mask_coverage, overflow_ratio, visible_rect, zbuffer_visibility
+from .scene import GeometryConfig, SceneGeometry
+from .walls import wall_penetration
+
+
+@dataclass(frozen=True)
+class SupportCheck:
+    """passed (N,) bool; value (N,) signed gap metres: floor objects bottom - floor height at the
+    footprint centre (> 0 floating, < 0 sunk), ceiling objects ceiling height - top; support_z (N,)
+    the fitted plane's height there."""
+
+    passed: np.ndarray
+    value: np.ndarray
+    support_z: np.ndarray
+
+
+def check_support(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, tol: float | None = None) -> SupportCheck:
+    """Bottom on the floor (or top at the ceiling for ceiling objects) within ``tol`` metres, the support
+    height taken from the fitted plane at the pose's xy."""
+    T, _ = check_poses(t, yaw)
+    tol = GeometryConfig.support_tol if tol is None else tol
+    if furn.support == "ceiling":
+        z = plane_height_at(geom.support.ceiling, T[:, :2])
+        gap = z - (T[:, 2] + furn.bounds[1, 2])
+    else:
+        z = plane_height_at(geom.support.floor, T[:, :2])
+        gap = T[:, 2] + furn.bounds[0, 2] - z
+    return SupportCheck(np.abs(gap) <= tol, gap, z)
+
+
+@dataclass(frozen=True)
+class WallCheck:
+    """passed (N,) bool; value (N,) the ``percentile`` of the footprint's penetration depth behind the
+    walls, metres; max_depth (N,) the largest."""
+
+    passed: np.ndarray
+    value: np.ndarray
+    max_depth: np.ndarray
+
+
+def check_walls(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, tol: float | None = None,
+                percentile: float | None = None) -> WallCheck:
+    """Footprint vs the BEV walls: the penetration depth of the (shrunk) footprint samples behind the
+    observed walls (``wall_penetration``); passes when its percentile is <= ``tol``."""
+    T, Y = check_poses(t, yaw)
+    tol = GeometryConfig.wall_tol if tol is None else tol
+    pc = GeometryConfig.wall_percentile if percentile is None else percentile
+    fp = np.c_[furn.footprint, np.zeros(len(furn.footprint))]
+    xy = pose_points(fp, T, Y)[..., :2]
+    pen = wall_penetration(geom.walls, xy)
+    val = np.percentile(pen, pc, axis=1)
+    return WallCheck(val <= tol, val, pen.max(1))
+
+
+@dataclass(frozen=True)
+class FrustumCheck:
+    """passed (N,) bool (something visible and r <= max_overflow); value (N,) overflow ratio
+    r = |R_pred \\ M| / |R_pred| (1 when nothing is visible); rect (N, 4) visible bounding rectangle
+    (u0, v0, u1, v1) inclusive; coverage (N,) share of M covered by the visible projection;
+    n_visible (N,); inside (N,) share of the furniture points inside the lateral frustum."""
+
+    passed: np.ndarray
+    value: np.ndarray
+    rect: np.ndarray
+    coverage: np.ndarray
+    n_visible: np.ndarray
+    inside: np.ndarray
+
+
+def check_frustum(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, max_overflow: float | None = None,
+                  eps: float | None = None, coverage_cell: int | None = None) -> FrustumCheck:
+    """Project the posed furniture points with the scene camera, z-buffer against the masked scene
+    depth, and compare the visible part's bounding rectangle with M."""
+    T, Y = check_poses(t, yaw)
+    mo = GeometryConfig.max_overflow if max_overflow is None else max_overflow
+    eps = GeometryConfig.zbuffer_eps if eps is None else eps
+    cell = GeometryConfig.coverage_cell if coverage_cell is None else coverage_cell
+    W = pose_points(furn.points, T, Y)
+    vis, pix, _, _ = zbuffer_visibility(geom.camera, W, geom.depth, geom.mask, eps)
+    rect = visible_rect(pix, vis, geom.camera.width)
+    r = overflow_ratio(rect, geom.mask_sat)
+    cov = mask_coverage(pix, vis, geom.mask, cell)
+    nvis = vis.sum(1)
+    inside = (frustum_signed_distances(geom.frustum, W).max(-1) <= 0).mean(1)
+    return FrustumCheck((nvis > 0) & (r <= mo), r, rect, cov, nvis, inside)
+
+
+def check_all(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, config: GeometryConfig = GeometryConfig()) -> dict:
+    """All checks at once: {"collision", "free_space", "support", "frustum", "walls"} -> their results,
+    plus "passed" (N,) bool, the conjunction."""
+    out = {
+        "collision": check_collision(geom.grid, furn, t, yaw),
+        "free_space": check_free_space(geom.camera, geom.depth, geom.structure, furn, t, yaw, config.free_margin,
+                                       config.max_hidden, config.max_behind_structure),
+        "support": check_support(geom, furn, t, yaw, config.support_tol),
+        "frustum": check_frustum(geom, furn, t, yaw, config.max_overflow, config.zbuffer_eps, config.coverage_cell),
+        "walls": check_walls(geom, furn, t, yaw, config.wall_tol, config.wall_percentile),
+    }
+    out["passed"] = np.logical_and.reduce([v.passed for v in out.values()])
+    return out
+
+
+__all__ = ["SupportCheck", "WallCheck", "FrustumCheck", "CollisionCheck", "FreeSpaceCheck", "check_support",
+           "check_walls", "check_frustum", "check_collision", "check_free_space", "check_all"]

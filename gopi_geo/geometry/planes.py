@@ -1,0 +1,178 @@
+"""Plane fitting: least squares, constrained vectorised RANSAC, and the support planes (floor,
+ceiling) of a scene.
+
+A plane is a (4,) array (a, b, c, d) with unit normal (a, b, c) and ``n·x + d = 0`` (world metres).
+Gravity is -z: horizontal planes have normals near ±z, vertical planes near-horizontal normals.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GopiInputError
+
+
+def fit_plane_lsq(points: np.ndarray) -> np.ndarray:
+    """Total-least-squares plane (4,) of (N >= 3, 3) points (SVD of the centred points)."""
+    P = np.asarray(points, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != 3 or len(P) < 3:
+        raise GopiInputError("points", f"need at least 3 points of shape Nx3, got {P.shape}")
+    c = P.mean(0)
+    _, _, vt = np.linalg.svd(P - c, full_matrices=False)
+    n = vt[2]
+    return np.r_[n, -n @ c]
+
+
+def plane_distance(plane: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Signed distances (...,) of (..., 3) points to ``plane`` (4,), positive on the normal's side."""
+    P = np.asarray(points, dtype=np.float64)
+    return P @ plane[:3] + plane[3]
+
+
+def plane_height_at(plane: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Height z (...,) of a non-vertical ``plane`` above the world points ``xy`` (..., 2)."""
+    xy = np.asarray(xy, dtype=np.float64)
+    a, b, c, d = plane
+    return -(a * xy[..., 0] + b * xy[..., 1] + d) / c
+
+
+def ransac_plane(points: np.ndarray, rng: np.random.Generator, *, threshold: float = 0.02, n_hyp: int = 256,
+                 kind: str = "any", max_tilt_deg: float = 10.0, n_score: int = 3000,
+                 refine_points: np.ndarray | None = None):
+    """Best plane of (N, 3) points by vectorised RANSAC (all hypotheses scored at once).
+
+    kind: "horizontal" keeps hypotheses whose normal is within ``max_tilt_deg`` of ±z (3-point
+    samples), "vertical" samples 2 points and fits the vertical plane through them, "any" no
+    constraint. Hypotheses are scored on a random subset of ``n_score`` points; the winner is refined by
+    least squares on its inliers among ``refine_points`` (default: ``points``) twice and must still
+    satisfy the constraint. Returns (plane (4,), inlier mask over ``refine_points``) or (None, None).
+    """
+    P = np.asarray(points, dtype=np.float64)
+    if len(P) < 3:
+        return None, None
+    S = P[rng.choice(len(P), n_score, replace=False)] if len(P) > n_score else P
+    cos_t = np.cos(np.radians(max_tilt_deg))
+    if kind == "vertical":
+        ij = rng.integers(0, len(P), (n_hyp, 2))
+        d = P[ij[:, 1], :2] - P[ij[:, 0], :2]
+        n = np.stack([-d[:, 1], d[:, 0], np.zeros(n_hyp)], 1)
+    else:
+        ij = rng.integers(0, len(P), (n_hyp, 3))
+        n = np.cross(P[ij[:, 1]] - P[ij[:, 0]], P[ij[:, 2]] - P[ij[:, 0]])
+    norm = np.linalg.norm(n, axis=1)
+    good = norm > 1e-9
+    n = n[good] / norm[good, None]
+    p0 = P[ij[good, 0]]
+    if kind == "horizontal":
+        keep = np.abs(n[:, 2]) >= cos_t
+        n, p0 = n[keep], p0[keep]
+    if len(n) == 0:
+        return None, None
+    d0 = -np.einsum("ij,ij->i", n, p0)
+    score = (np.abs(S @ n.T + d0) <= threshold).sum(0)
+    best = int(np.argmax(score))
+    plane = np.r_[n[best], d0[best]]
+    Q = P if refine_points is None else np.asarray(refine_points, dtype=np.float64)
+    inl = np.abs(plane_distance(plane, Q)) <= threshold
+    for _ in range(2):
+        if inl.sum() < 3:
+            return None, None
+        plane = fit_plane_lsq(Q[inl])
+        inl = np.abs(plane_distance(plane, Q)) <= threshold
+    tilt_ok = {"horizontal": abs(plane[2]) >= cos_t, "vertical": abs(plane[2]) <= np.sin(np.radians(max_tilt_deg)),
+               "any": True}[kind]
+    if not tilt_ok:
+        return None, None
+    return plane, inl
+
+
+@dataclass(frozen=True)
+class SupportPlanes:
+    """Floor and ceiling planes (4,) with normals pointing into the room (floor +z, ceiling -z).
+
+    floor_source / ceiling_source say how each was found: "ransac" (fitted plane), or a fallback:
+    floor "lowest_points" (horizontal plane at a low percentile of the point heights below the
+    camera), "camera_height" (camera z - default camera height); ceiling "highest_points" (a high
+    percentile of the heights above the camera, when above floor + min room height) or
+    "floor_plus_default" (floor + default room height). floor_inliers / ceiling_inliers: counts of
+    the fitted planes' inliers in the analysed subset (0 for fallbacks).
+    """
+
+    floor: np.ndarray
+    ceiling: np.ndarray
+    floor_source: str
+    ceiling_source: str
+    floor_inliers: int = 0
+    ceiling_inliers: int = 0
+
+    def floor_z(self, xy) -> np.ndarray:
+        """Floor height (...,) at world xy (..., 2)."""
+        return plane_height_at(self.floor, xy)
+
+    def ceiling_z(self, xy) -> np.ndarray:
+        """Ceiling height (...,) at world xy (..., 2)."""
+        return plane_height_at(self.ceiling, xy)
+
+
+def _horizontal(z: float, up: bool) -> np.ndarray:
+    return np.array([0.0, 0.0, 1.0, -z]) if up else np.array([0.0, 0.0, -1.0, z])
+
+
+def fit_support_planes(points: np.ndarray, camera_center: np.ndarray, rng: np.random.Generator, *,
+                       threshold: float = 0.03, max_tilt_deg: float = 10.0, min_inliers: int = 100,
+                       min_inlier_frac: float = 0.01, max_planes: int = 4, n_hyp: int = 256,
+                       default_camera_height: float = 1.4, default_room_height: float = 2.6,
+                       min_room_height: float = 2.0) -> SupportPlanes:
+    """Floor and ceiling of (N, 3) world points (a subset of the scene, a few thousand points is enough).
+
+    Sequential horizontal RANSAC, run separately below and above the camera centre (the height
+    pre-filter: a whole-cloud RANSAC finds the ceiling first): among the planes with at least
+    ``max(min_inliers, min_inlier_frac * N)`` inliers, the floor is the lowest plane below the camera
+    (a table top is higher; a mostly masked floor still wins if a strip of it is seen) and the
+    ceiling the highest above it. Fallbacks are documented on ``SupportPlanes``.
+    """
+    P = np.asarray(points, dtype=np.float64)
+    cz = float(np.asarray(camera_center, float)[2])
+    need = max(min_inliers, int(min_inlier_frac * len(P)))
+
+    def planes_in(Q):
+        found = []
+        rest = Q
+        for _ in range(max_planes):
+            if len(rest) < need:
+                break
+            plane, inl = ransac_plane(rest, rng, threshold=threshold, n_hyp=n_hyp, kind="horizontal",
+                                      max_tilt_deg=max_tilt_deg)
+            if plane is None or inl.sum() < need:
+                break
+            if plane[2] < 0:
+                plane = -plane
+            found.append((plane, int(inl.sum())))
+            rest = rest[~inl]
+        return found
+
+    below = P[P[:, 2] < cz - 0.1]
+    above = P[P[:, 2] > cz + 0.1]
+    floors = planes_in(below)
+    if floors:
+        fl, fn = min(floors, key=lambda f: -f[0][3])  # z0 = -d for an up normal: lowest
+        floor, f_src = fl, "ransac"
+    elif len(below) >= 10:
+        floor, f_src, fn = _horizontal(float(np.percentile(below[:, 2], 1.0)), True), "lowest_points", 0
+    else:
+        floor, f_src, fn = _horizontal(cz - default_camera_height, True), "camera_height", 0
+    floor_z0 = -floor[3] / floor[2]
+    ceils = planes_in(above)
+    ceils = [c for c in ceils if -c[0][3] - floor_z0 >= min_room_height]
+    if ceils:
+        cl, cn = max(ceils, key=lambda c: -c[0][3])
+        ceiling, c_src = -cl, "ransac"
+    else:
+        cn = 0
+        hi = float(np.percentile(above[:, 2], 99.0)) if len(above) >= 10 else -np.inf
+        if hi - floor_z0 >= min_room_height:
+            ceiling, c_src = _horizontal(hi, False), "highest_points"
+        else:
+            ceiling, c_src = _horizontal(max(floor_z0 + default_room_height, cz + 0.3), False), "floor_plus_default"
+    return SupportPlanes(floor, ceiling, f_src, c_src, fn, cn)

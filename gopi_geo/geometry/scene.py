@@ -1,0 +1,182 @@
+"""Scene analysis: one call per case that turns a SceneObservation into everything the batch checks
+need (points, support planes, walls, room yaw, BEV map, occupancy grid + FCL OcTree, depth
+free-space data, insertion frustum).
+
+World z up (gravity -z), metres, radians; OpenCV camera.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import GopiInputError
+from ..types import SceneObservation
+from .collision import OccupancyGrid, occupancy_grid
+from .frustum import Frustum, FrustumConfig, insertion_frustum
+from .planes import SupportPlanes, fit_support_planes, plane_distance
+from .pointcloud import backproject_valid, pixel_normals
+from .projection import summed_area
+from .voxel import voxel_downsample
+from .walls import BEVMap, Wall, bev_map, detect_walls, room_yaw, wall_penetration
+
+
+@dataclass(frozen=True)
+class GeometryConfig:
+    """Every tolerance of the geometric core, metres / degrees / counts (defaults in one place).
+
+    Scene: voxel_size (P_s grid, the paper's 1 cm; None keeps every pixel), n_analysis (random valid
+    pixels used for plane / wall / axis fitting), normal_step (pixels), plane_threshold (RANSAC inlier
+    distance), max_tilt_deg (horizontal / vertical plane tolerance), structure_tol (a point this close
+    to the floor, ceiling or a wall, or beyond them, is structure, not an obstacle), collision_res
+    (obstacle voxel edge), bev_cell, build_fcl, seed.
+    Checks: contact_tol (furniture shrink so touching is not a collision; keep >= collision_res),
+    sample_spacing (furniture sample grid), support_tol (|bottom - floor| for support), wall_tol and
+    wall_percentile (the BEV penetration percentile allowed), free_margin / max_hidden /
+    max_behind_structure (free space), zbuffer_eps, max_overflow (frustum r), coverage_cell (pixels).
+    """
+
+    voxel_size: float | None = 0.01
+    n_analysis: int = 6000
+    normal_step: int = 3
+    plane_threshold: float = 0.03
+    max_tilt_deg: float = 10.0
+    structure_tol: float = 0.05
+    collision_res: float = 0.03
+    bev_cell: float = 0.05
+    build_fcl: bool = True
+    seed: int = 0
+    frustum: FrustumConfig = field(default_factory=FrustumConfig)
+    contact_tol: float = 0.03
+    sample_spacing: float = 0.05
+    support_tol: float = 0.03
+    wall_tol: float = 0.05
+    wall_percentile: float = 95.0
+    free_margin: float = 0.05
+    max_hidden: float = 0.5
+    max_behind_structure: float = 0.02
+    zbuffer_eps: float = 0.03
+    max_overflow: float = 0.1
+    coverage_cell: int = 8
+
+
+@dataclass(frozen=True, eq=False)
+class SceneGeometry:
+    """The analysed scene.
+
+    points (M, 3) world / colors (M, 3) uint8: P_s, valid depth outside M on the ``voxel_size`` grid.
+    sample_points (S, 3), sample_normals (S, 3), sample_normal_ok (S,): the analysis subset of pixels.
+    support: floor / ceiling planes and which fallback fired; walls: list of Wall; room_yaw (radians,
+    modulo pi/2 in [-pi/4, pi/4)) and room_yaw_source; bev: BEVMap; grid: OccupancyGrid of the
+    obstacle points with its FCL OcTree; depth (H, W) float32 masked depth (0 = unknown), mask (H, W)
+    bool M, structure (H, W) bool (pixels seeing floor / ceiling / wall), mask_sat summed-area table
+    of M; frustum: the insertion frustum; camera; fallbacks: human-readable list of the fallbacks
+    used; timings_s: seconds per stage.
+    """
+
+    points: np.ndarray
+    colors: np.ndarray
+    sample_points: np.ndarray
+    sample_normals: np.ndarray
+    sample_normal_ok: np.ndarray
+    support: SupportPlanes
+    walls: list
+    room_yaw: float
+    room_yaw_source: str
+    bev: BEVMap
+    grid: OccupancyGrid
+    depth: np.ndarray
+    mask: np.ndarray
+    structure: np.ndarray
+    mask_sat: np.ndarray
+    frustum: Frustum
+    camera: Any
+    fallbacks: list
+    timings_s: dict
+
+
+def structure_masks(points: np.ndarray, support: SupportPlanes, walls: list[Wall], tol: float,
+                    extent_margin: float = 0.3):
+    """Per-point masks (N,) bool of (N, 3) world points: (floor, ceiling, wall) = within ``tol`` of the
+    plane or beyond it (below the floor, above the ceiling, behind or on a wall, within the wall's
+    extent widened by ``extent_margin``)."""
+    P = np.asarray(points, dtype=np.float64)
+    floor = plane_distance(support.floor, P) <= tol
+    ceil = plane_distance(support.ceiling, P) <= tol
+    wall = np.zeros(len(P), bool)
+    xy = np.ascontiguousarray(P[:, :2])
+    for w in walls:
+        n = w.plane[:2] / np.linalg.norm(w.plane[:2])
+        d = xy @ n + w.plane[3] / np.linalg.norm(w.plane[:2])
+        along = xy @ np.array([-n[1], n[0]])
+        wall |= (d <= tol) & (along >= w.extent[0] - extent_margin) & (along <= w.extent[1] + extent_margin)
+    return floor, ceil, wall
+
+
+def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConfig()) -> SceneGeometry:
+    """Analyse one masked RGB-D scene (see SceneGeometry). Deterministic for a given config.seed."""
+    if not isinstance(scene, SceneObservation):
+        raise GopiInputError("scene", f"expected a SceneObservation, got {type(scene).__name__}")
+    cfg = config
+    tm: dict = {}
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(cfg.seed)
+    cam = scene.camera
+    depth = scene.depth
+    valid = depth > 0
+    P, rows, cols = backproject_valid(depth, cam, valid)
+    C = scene.rgb[rows, cols]
+    tm["backproject"] = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    pts, colors = voxel_downsample(P, cfg.voxel_size, C) if cfg.voxel_size else (P, C)
+    tm["downsample"] = time.perf_counter() - t1
+
+    t1 = time.perf_counter()
+    sel = rng.choice(len(P), cfg.n_analysis, replace=False) if len(P) > cfg.n_analysis else np.arange(len(P))
+    sel.sort()
+    S = P[sel]
+    normals, n_ok = pixel_normals(depth, cam, rows[sel], cols[sel], cfg.normal_step)
+    tm["normals"] = time.perf_counter() - t1
+
+    t1 = time.perf_counter()
+    support = fit_support_planes(S, cam.center, rng, threshold=cfg.plane_threshold, max_tilt_deg=cfg.max_tilt_deg)
+    tm["support_planes"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    f_m, c_m, _ = structure_masks(S, support, [], cfg.structure_tol)
+    walls = detect_walls(S[~f_m & ~c_m], cam.center, rng, threshold=cfg.plane_threshold,
+                         max_tilt_deg=cfg.max_tilt_deg)
+    yaw, yaw_src = room_yaw(walls, normals[n_ok])
+    tm["walls_axes"] = time.perf_counter() - t1
+
+    t1 = time.perf_counter()
+    f_m, c_m, w_m = structure_masks(P, support, walls, cfg.structure_tol)
+    struct = f_m | c_m | w_m
+    structure = np.zeros(depth.shape, bool)
+    structure[rows, cols] = struct
+    obstacle = ~struct
+    tm["structure"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    grid = occupancy_grid(P[obstacle], cfg.collision_res, build_fcl=cfg.build_fcl)
+    tm["occupancy"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    bev = bev_map(P, f_m & ~c_m & ~w_m, w_m, obstacle, walls, cfg.bev_cell)
+    frustum = insertion_frustum(depth, scene.mask, cam, cfg.frustum)
+    mask_sat = summed_area(scene.mask)
+    tm["bev_frustum"] = time.perf_counter() - t1
+    tm["total"] = time.perf_counter() - t0
+
+    fallbacks = []
+    if support.floor_source != "ransac":
+        fallbacks.append(f"floor:{support.floor_source}")
+    if support.ceiling_source != "ransac":
+        fallbacks.append(f"ceiling:{support.ceiling_source}")
+    if yaw_src != "walls":
+        fallbacks.append(f"room_yaw:{yaw_src}")
+    if frustum.source != "ring":
+        fallbacks.append(f"frustum_depth:{frustum.source}")
+    for a in (pts, colors, S, normals, n_ok, structure, mask_sat):
+        a.setflags(write=False)
+    return SceneGeometry(pts, colors, S, normals, n_ok, support, walls, yaw, yaw_src, bev, grid, depth,
+                         scene.mask, structure, mask_sat, frustum, cam, fallbacks, tm)
