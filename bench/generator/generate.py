@@ -128,7 +128,7 @@ def _sample_camera(W: SceneWorld, k: int, rng, cfg, free) -> Camera | None:
     size = it.size
     local_c = np.array([it.x, it.y, it.z + size[2] / 2])
     diag = float(np.linalg.norm(size))
-    dmin, dmax = max(1.0, 1.1 * diag), max(3.0, 2.8 * diag)
+    dmin, dmax = max(0.9, 0.9 * diag), max(3.0, 2.6 * diag)
     x0, y0, x1, y1 = room.shape.bounds
     for _ in range(30):
         xy = rng.uniform([x0, y0], [x1, y1])
@@ -138,7 +138,7 @@ def _sample_camera(W: SceneWorld, k: int, rng, cfg, free) -> Camera | None:
         h = rng.uniform(*cfg.eye_height)
         look = local_c + np.r_[rng.uniform(-0.25, 0.25, 2), rng.uniform(-0.15, 0.15)]
         d = look - np.r_[xy, h]
-        yaw = np.arctan2(d[1], d[0]) + rng.normal(0, 0.1)
+        yaw = np.arctan2(d[1], d[0]) + rng.normal(0, 0.22)
         pitch = np.clip(np.arctan2(-d[2], np.hypot(d[0], d[1])) + rng.normal(0, 0.05), *np.radians(cfg.pitch_deg))
         hfov = np.radians(rng.uniform(*cfg.hfov_deg))
         fx = (cfg.width / 2) / np.tan(hfov / 2) * (cfg.width / cfg.height) / (4 / 3) ** 1 if cfg.width / cfg.height < 4 / 3 else (cfg.width / 2) / np.tan(hfov / 2)
@@ -251,6 +251,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
             extra={"generator_version": __version__, "seed": int(seed), "split": split, "scene_id": f"{split}_{scene:06d}",
                    "scene_index": int(scene), "view_index": int(view), "scene_attempt": int(W.attempt), "room_type": W.room_type,
                    "category": it.category, "support": fm.SUPPORT[it.category], "target_box": _box_json(W, k),
+                   "target_instance": int(k),
                    "mask_rect": [u0, v0, u1, v1], "visible_pixels": vis, "visible_ratio": round(float(ratio), 4),
                    "free_orientation": bool(it.free), "noise": bool(cfg.noise), "wall_thickness": float(room.wall_thickness),
                    "openings": [_opening_json(room, o) for o in room.openings]})
