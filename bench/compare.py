@@ -1,0 +1,346 @@
+"""Run placement methods on a benchmark split and score them: ``gopi-geo bench compare``.
+
+For each (method, case) a fresh worker process (``multiprocessing``, fork, one task per process) loads
+the case, calls the method under a per-case timeout, writes ``placements/<method>/<case>.json``, then
+(and only then) reads reference.json and measures the pose with ``gopi_geo.bench.metrics``. ``gt``
+scores the reference pose itself. A method that raises or times out on a case scores a failure there
+(every metric fails) and is counted in the report.
+
+Timing: ``latency_s`` is the method call only; ``load_s`` is reading the case (folder -> Case), reported
+separately. Memory: ``peak_rss_mb`` is the worker's peak resident set size (``getrusage``; a fresh
+forked worker per case, so it includes the interpreter and the imports) and ``rss_delta_mb`` its growth
+over the RSS measured just before loading the case.
+
+Outputs in ``out/``: ``placements/``, ``results.json`` (config, one record per (method, case), summary),
+``table.md`` and the plots (``gopi_geo.bench.plots``).
+"""
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing as mp
+import os
+import resource
+import signal
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gopi_geo.errors import GopiInputError
+from gopi_geo.types import Placement
+
+from . import metrics as M
+
+GT = "gt"
+
+
+@dataclass(frozen=True)
+class CompareConfig:
+    """workers: parallel worker processes (0 = run in this process, no isolation); timeout_s: per-case
+    limit on the method call; seed: passed to every method call; limit: at most this many cases (None =
+    all); metric: how measurements are made."""
+
+    workers: int = 2
+    timeout_s: float = 120.0
+    seed: int = 0
+    limit: int | None = None
+    metric: M.MetricConfig = field(default_factory=M.MetricConfig)
+
+
+# ----------------------------------------------------------------------------- cases
+def _is_case(p: Path) -> bool:
+    return (p / "scene").is_dir() and (p / "furniture").is_dir()
+
+
+def list_cases(data, split: str) -> list[Path]:
+    """Case folders of ``split`` under ``data``, sorted.
+
+    Looks for, in order: ``data/manifest.json`` holding ``{"splits": {split: [case paths relative to
+    data]}}`` (or ``{split: [...]}``); the case folders directly under ``data/split/``; the case folders
+    directly under ``data`` (a folder of cases without splits).
+    """
+    d = Path(data)
+    if not d.is_dir():
+        raise GopiInputError(str(d), "data folder is missing")
+    man = d / "manifest.json"
+    if man.is_file():
+        m = json.loads(man.read_text())
+        splits = m.get("splits", m)
+        if split not in splits:
+            raise GopiInputError(str(man), f"no split {split!r}; has {', '.join(map(str, splits))}")
+        entries = splits[split]
+        if isinstance(entries, dict):  # {"cases": [...]} or {name: ...}
+            entries = entries.get("cases", list(entries))
+        cases = [d / str(e["path"] if isinstance(e, dict) else e) for e in entries]
+        missing = [c for c in cases if not _is_case(c)]
+        if missing:
+            raise GopiInputError(str(man), f"{len(missing)} listed cases are missing, e.g. {missing[0]}")
+        return sorted(cases)
+    for base in (d / split, d):
+        if base.is_dir():
+            cases = sorted(p for p in base.iterdir() if p.is_dir() and _is_case(p))
+            if cases:
+                return cases
+    raise GopiInputError(str(d), f"no cases for split {split!r} (no manifest.json, no case folders in {d / split} or {d})")
+
+
+def _case_key(case_dir: Path, data: Path) -> str:
+    try:
+        rel = case_dir.relative_to(data)
+    except ValueError:
+        rel = Path(case_dir.name)
+    return "__".join(rel.parts)
+
+
+# ----------------------------------------------------------------------------- one task
+class _Timeout(Exception):
+    pass
+
+
+def _alarm(signum, frame):
+    raise _Timeout()
+
+
+def _rss_mb() -> float:
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except OSError:
+        return float("nan")
+
+
+def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dict:
+    """Run ``method`` on one case and measure the result; never raises (errors go into the record).
+
+    Returns {method, case, status ("ok" | "error" | "timeout"), error, latency_s, load_s, peak_rss_mb,
+    rss_delta_mb, category, support, room_type, open_mask, measured (metrics.measure dict or None)}.
+    """
+    from gopi_geo.io import load_case, load_reference
+    from gopi_geo.methods import get_method
+
+    rec = {"method": method, "case": key, "status": "ok", "error": None, "latency_s": None, "load_s": None,
+           "category": None, "support": None, "room_type": None, "open_mask": None, "measured": None}
+    rss0 = _rss_mb()
+    placement = None
+    try:
+        t0 = time.perf_counter()
+        case = load_case(case_dir)
+        rec["load_s"] = time.perf_counter() - t0
+        rec["category"], rec["support"] = case.furniture.category, case.furniture.support
+        if method == GT:
+            ref = load_reference(case_dir)
+            t0 = time.perf_counter()
+            placement = Placement(ref.pose, 1.0, GT)
+            rec["latency_s"] = time.perf_counter() - t0
+        else:
+            fn = get_method(method)
+            old = signal.signal(signal.SIGALRM, _alarm)
+            signal.setitimer(signal.ITIMER_REAL, cfg.timeout_s)
+            try:
+                t0 = time.perf_counter()
+                placement = fn(case.scene, case.furniture, cfg.seed)
+                rec["latency_s"] = time.perf_counter() - t0
+            finally:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                signal.signal(signal.SIGALRM, old)
+            if not isinstance(placement, Placement):
+                raise TypeError(f"method returned {type(placement).__name__}, not a Placement")
+    except _Timeout:
+        rec.update(status="timeout", error=f"timed out after {cfg.timeout_s:g} s")
+        placement = None
+    except Exception as exc:  # a crashing method scores a failure on this case
+        rec.update(status="error", error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=4))
+        placement = None
+    rec["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    rec["rss_delta_mb"] = rec["peak_rss_mb"] - rss0
+    if out_dir is not None and placement is not None:
+        placement.save(Path(out_dir) / "placements" / method / f"{key}.json")
+    # the reference is read only now, after the method has returned
+    try:
+        ref = load_reference(case_dir)
+        rec["room_type"] = ref.extra.get("room_type")
+        rec["open_mask"] = bool(ref.open_mask)
+        if placement is not None:
+            rec["measured"] = M.measure(placement, case, ref, cfg.metric)
+    except Exception as exc:
+        rec.update(status="error", error=f"scoring failed: {type(exc).__name__}: {exc}", measured=None)
+    return rec
+
+
+def _task(args):
+    return run_one(*args)
+
+
+# ----------------------------------------------------------------------------- the run
+def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = CompareConfig(), progress: bool = True) -> list[dict]:
+    """Run every method in ``methods`` (names; ``"gt"`` = the reference) on every case of ``split``.
+    Returns the records (see ``run_one``), ordered by method then case."""
+    from tqdm import tqdm
+
+    from gopi_geo.methods import get_method
+
+    data = Path(data)
+    cases = list_cases(data, split)
+    if cfg.limit is not None:
+        cases = cases[: cfg.limit]
+    methods = list(methods)
+    if not methods:
+        raise GopiInputError("methods", "give at least one method")
+    for m in methods:  # fail fast on unknown names, in the parent
+        if m != GT:
+            get_method(m)
+    tasks = [(m, c, _case_key(c, data), out, cfg) for m in methods for c in cases]
+    records = []
+    bar = tqdm(total=len(tasks), desc="compare", unit="case", disable=not progress)
+    if cfg.workers <= 0:
+        for t in tasks:
+            records.append(_task(t))
+            bar.update()
+    else:
+        ctx = mp.get_context("fork")
+        hard = cfg.timeout_s * 2 + 120.0  # outer limit for a worker stuck outside Python
+        with ctx.Pool(cfg.workers, maxtasksperchild=1) as pool:
+            pending = [(t, pool.apply_async(_task, (t,)), None) for t in tasks]
+            started = time.monotonic()
+            by_task = {}
+            while pending:
+                still = []
+                for t, ar, _ in pending:
+                    if ar.ready():
+                        by_task[(t[0], t[2])] = ar.get()
+                        bar.update()
+                    else:
+                        still.append((t, ar, None))
+                if len(still) == len(pending):
+                    time.sleep(0.02)
+                # a task that is still unfinished long after everything else could have run: give up on it
+                if still and time.monotonic() - started > hard * math.ceil(len(tasks) / cfg.workers):
+                    for t, _, _ in still:
+                        by_task[(t[0], t[2])] = {"method": t[0], "case": t[2], "status": "timeout", "measured": None,
+                                                 "error": "worker did not return", "latency_s": None, "load_s": None}
+                        bar.update()
+                    pool.terminate()
+                    still = []
+                pending = still
+        records = [by_task[(t[0], t[2])] for t in tasks]
+    bar.close()
+    return records
+
+
+# ----------------------------------------------------------------------------- summary
+TABLE_FLAGS = [("support", "Supp"), ("collision", "Coll"), ("frustum", "Frus"), ("overall", "Overall"),
+               ("trans", "Trans@0.3m"), ("yaw", "Yaw@10°")]
+EXTRA_FLAGS = [("yaw_sym", "YawSym@10°"), ("ff_collision", "FF-coll"), ("overall_ff", "Overall+FF")]
+
+
+def _rates(recs: list[dict], th: M.Thresholds) -> dict:
+    flags = [M.judge(r.get("measured"), th) for r in recs]
+    return {k: 100.0 * float(np.mean([f[k] for f in flags])) if flags else float("nan") for k in M.FLAGS}
+
+
+def _pct(vals, q):
+    v = [x for x in vals if x is not None]
+    return float(np.percentile(v, q)) if v else None
+
+
+def summarize(records: list[dict], presets=tuple(M.PRESETS.values())) -> dict:
+    """Per method: counts (n, ok, error, timeout), success rates in percent per preset, breakdowns
+    (medium preset) per category, per room type and open vs closed mask, latency and memory figures."""
+    out = {}
+    for m in dict.fromkeys(r["method"] for r in records):
+        recs = [r for r in records if r["method"] == m]
+        s = {"n": len(recs), "ok": sum(r["status"] == "ok" for r in recs),
+             "error": sum(r["status"] == "error" for r in recs), "timeout": sum(r["status"] == "timeout" for r in recs),
+             "rates": {th.name: _rates(recs, th) for th in presets},
+             "latency_s": {"median": _pct([r.get("latency_s") for r in recs], 50), "p95": _pct([r.get("latency_s") for r in recs], 95)},
+             "load_s": {"median": _pct([r.get("load_s") for r in recs], 50)},
+             "peak_rss_mb": {"max": max([r.get("peak_rss_mb") or 0.0 for r in recs], default=None),
+                             "median": _pct([r.get("peak_rss_mb") for r in recs], 50)},
+             "rss_delta_mb": {"max": max([r.get("rss_delta_mb") or 0.0 for r in recs], default=None)}}
+        for key, name in (("category", "by_category"), ("room_type", "by_room_type"), ("open_mask", "by_mask")):
+            groups = {}
+            for r in recs:
+                g = r.get(key)
+                g = ("open" if g else "closed") if key == "open_mask" and g is not None else str(g)
+                groups.setdefault(g, []).append(r)
+            s[name] = {g: {"n": len(v), **_rates(v, M.MEDIUM)} for g, v in sorted(groups.items())}
+        out[m] = s
+    return out
+
+
+def _f(x, nd=1):
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{nd}f}"
+
+
+def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
+    """Markdown: the paper's Table I columns plus ours, then the latency/memory table and the breakdowns."""
+    L = []
+    if title:
+        L += [f"# {title}", ""]
+    cols = TABLE_FLAGS + EXTRA_FLAGS
+    L.append(f"## Success rates, {preset} thresholds (%)")
+    L.append("")
+    L.append("| method | " + " | ".join(c for _, c in cols) + " | failed | n |")
+    L.append("|---|" + "---|" * (len(cols) + 2))
+    for m, s in summary.items():
+        r = s["rates"][preset]
+        L.append(f"| {m} | " + " | ".join(_f(r[k]) for k, _ in cols) + f" | {s['error'] + s['timeout']} | {s['n']} |")
+    L += ["", "## Overall by preset (%)", "", "| method | " + " | ".join(s for s in next(iter(summary.values()))["rates"]) + " |",
+          "|---|" + "---|" * len(next(iter(summary.values()))["rates"])]
+    for m, s in summary.items():
+        L.append(f"| {m} | " + " | ".join(_f(v["overall"]) for v in s["rates"].values()) + " |")
+    L += ["", "## Cost per sample", "",
+          "| method | latency median (s) | latency p95 (s) | load median (s) | peak RSS max (MB) | RSS growth max (MB) | errors | timeouts |",
+          "|---|---|---|---|---|---|---|---|"]
+    for m, s in summary.items():
+        L.append(f"| {m} | {_f(s['latency_s']['median'], 4)} | {_f(s['latency_s']['p95'], 4)} | {_f(s['load_s']['median'], 3)} | "
+                 f"{_f(s['peak_rss_mb']['max'], 0)} | {_f(s['rss_delta_mb']['max'], 0)} | {s['error']} | {s['timeout']} |")
+    L.append("")
+    L.append("latency = the method call only; load = reading the case folder; RSS = the worker process (interpreter and imports included).")
+    for name, head in (("by_mask", "Open vs closed mask"), ("by_room_type", "Per room type"), ("by_category", "Per category")):
+        L += ["", f"## {head} (medium; Overall / Trans@0.3m / YawSym@10°, %)", ""]
+        groups = sorted({g for s in summary.values() for g in s[name]})
+        L.append("| group | n | " + " | ".join(summary) + " |")
+        L.append("|---|---|" + "---|" * len(summary))
+        for g in groups:
+            n = next((s[name][g]["n"] for s in summary.values() if g in s[name]), 0)
+            cells = []
+            for s in summary.values():
+                v = s[name].get(g)
+                cells.append("-" if v is None else f"{_f(v['overall'], 0)} / {_f(v['trans'], 0)} / {_f(v['yaw_sym'], 0)}")
+            L.append(f"| {g} | {n} | " + " | ".join(cells) + " |")
+    return "\n".join(L) + "\n"
+
+
+def compare(data, split: str, methods, out, cfg: CompareConfig = CompareConfig(), progress: bool = True,
+            plots: bool = True) -> dict:
+    """Run, score and report: writes out/placements/, out/results.json, out/table.md and the plots.
+    Returns the results dict (config, records, summary)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    records = run_methods(data, split, methods, out, cfg, progress)
+    summary = summarize(records)
+    results = {"data": str(data), "split": split, "methods": list(methods), "n_cases": len(records) // max(len(methods), 1),
+               "config": {**asdict(cfg)}, "thresholds": {k: asdict(v) for k, v in M.PRESETS.items()},
+               "wall_s": time.perf_counter() - t0, "cpu_count": os.cpu_count(), "summary": summary, "records": records}
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
+    (out / "table.md").write_text(table_md(summary, title=f"{Path(data).name} / {split}: {results['n_cases']} cases"))
+    if plots:
+        from .plots import plot_all
+
+        plot_all(records, out)
+    return results
+
+
+def _json_default(x):
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, Path):
+        return str(x)
+    return str(x)
