@@ -1,0 +1,32 @@
+"""The placer's registered methods: "geo" (heuristic ranking) and "geo+scorer" (learned ranking).
+
+Placers are cached per configuration so that a process placing many cases builds them (and loads
+the scorer weights) once.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+from ..types import FurniturePrior, Placement, SceneObservation
+from .placer import Placer, PlacerConfig
+
+
+@lru_cache(maxsize=8)
+def _placer(method: str, config: PlacerConfig | None) -> Placer:
+    if method == "geo":
+        return Placer(config)
+    from ..scorer.ranker import load_default_ranker
+
+    return Placer(config, ranker=load_default_ranker(), method="geo+scorer")
+
+
+def geo(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0, k: int | None = None,
+        config: PlacerConfig | None = None) -> Placement:
+    """Geometry-first placement ranked by the documented heuristic (``placer.heuristic_score``)."""
+    return _placer("geo", config).place(scene, furniture, k, seed)
+
+
+def geo_scorer(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0, k: int | None = None,
+               config: PlacerConfig | None = None) -> Placement:
+    """Geometry-first placement ranked by the shipped learned scorer (``gopi_geo.scorer``)."""
+    return _placer("geo+scorer", config).place(scene, furniture, k, seed)
