@@ -45,8 +45,9 @@ def ransac_plane(points: np.ndarray, rng: np.random.Generator, *, threshold: flo
     kind: "horizontal" keeps hypotheses whose normal is within ``max_tilt_deg`` of ±z (3-point
     samples), "vertical" samples 2 points and fits the vertical plane through them, "any" no
     constraint. Hypotheses are scored on a random subset of ``n_score`` points; the winner is refined by
-    least squares on its inliers among ``refine_points`` (default: ``points``) twice and must still
-    satisfy the constraint. Returns (plane (4,), inlier mask over ``refine_points``) or (None, None).
+    least squares on its inliers among ``refine_points`` (default: ``points``) three times, the later
+    fits within a robust band (3 MAD-sigmas, at least threshold / 10), and must still satisfy the
+    constraint. Returns (plane (4,), inlier mask over ``refine_points``) or (None, None).
     """
     P = np.asarray(points, dtype=np.float64)
     if len(P) < 3:
@@ -75,11 +76,18 @@ def ransac_plane(points: np.ndarray, rng: np.random.Generator, *, threshold: flo
     plane = np.r_[n[best], d0[best]]
     Q = P if refine_points is None else np.asarray(refine_points, dtype=np.float64)
     inl = np.abs(plane_distance(plane, Q)) <= threshold
-    for _ in range(2):
-        if inl.sum() < 3:
+    band = threshold
+    for _ in range(3):
+        fit = np.abs(plane_distance(plane, Q)) <= band
+        if fit.sum() < 3:
             return None, None
-        plane = fit_plane_lsq(Q[inl])
-        inl = np.abs(plane_distance(plane, Q)) <= threshold
+        plane = fit_plane_lsq(Q[fit])
+        r = np.abs(plane_distance(plane, Q))
+        inl = r <= threshold
+        # robust band for the next refit: 3 sigma (MAD) of the inliers' residuals, within
+        # [threshold / 10, threshold], so that points of a meeting plane (a wall's foot on the floor)
+        # barely bias a clean fit
+        band = float(np.clip(3.0 * 1.4826 * np.median(r[inl]), threshold / 10, threshold)) if inl.any() else threshold
     tilt_ok = {"horizontal": abs(plane[2]) >= cos_t, "vertical": abs(plane[2]) <= np.sin(np.radians(max_tilt_deg)),
                "any": True}[kind]
     if not tilt_ok:

@@ -34,14 +34,16 @@ class Wall:
 def detect_walls(points: np.ndarray, camera_center: np.ndarray, rng: np.random.Generator, *,
                  threshold: float = 0.03, min_inliers: int = 100, min_inlier_frac: float = 0.02,
                  max_rounds: int = 8, max_behind_frac: float = 0.02, min_span: float = 0.8,
-                 max_tilt_deg: float = 10.0, n_hyp: int = 128) -> list[Wall]:
+                 max_tilt_deg: float = 10.0, n_hyp: int = 128, shell: float = 2.0) -> list[Wall]:
     """Walls among (N, 3) non-floor, non-ceiling world points by sequential vertical-plane RANSAC.
 
-    Each round fits the best vertical plane of the remaining points and removes its inliers. A plane
+    Each round fits the best vertical plane of the remaining points and removes the points within
+    ``shell * threshold`` of it (its inliers and their noisy fringe). A plane
     is kept as a wall when it has at least ``max(min_inliers, min_inlier_frac * N)`` inliers, its
     inliers span at least ``min_span`` metres vertically, and at most ``max_behind_frac`` of all
     points lie behind it (further than 2 * threshold on the side away from the camera): the face of
-    a cabinet has the wall behind it, so it is not a wall.
+    a cabinet has the wall behind it, so it is not a wall. A plane parallel (< 5 degrees) to a kept wall
+    and within 0.15 m of it is dropped as that wall's fringe.
     """
     P = np.asarray(points, dtype=np.float64)
     c = np.asarray(camera_center, dtype=np.float64)
@@ -58,11 +60,15 @@ def detect_walls(points: np.ndarray, camera_center: np.ndarray, rng: np.random.G
         if plane_distance(plane, c) < 0:
             plane = -plane
         Q = rest[inl]
-        rest = rest[~inl]
+        # drop the noise shell around the plane too, so the next round does not refit it
+        rest = rest[np.abs(plane_distance(plane, rest)) > shell * threshold]
         z_range = np.array([Q[:, 2].min(), Q[:, 2].max()])
         behind = float(np.mean(plane_distance(plane, P) < -2 * threshold))
         if z_range[1] - z_range[0] < min_span or behind > max_behind_frac:
             continue
+        if any(w.plane[:3] @ plane[:3] > np.cos(np.radians(5.0)) and abs(w.plane[3] - plane[3]) < 0.15
+               for w in walls):
+            continue  # a parallel copy of a wall already found (its noisy fringe)
         u = np.array([-plane[1], plane[0]])
         s = Q[:, :2] @ u
         walls.append(Wall(plane, np.array([s.min(), s.max()]), z_range, int(len(Q))))

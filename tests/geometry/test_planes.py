@@ -1,0 +1,82 @@
+import numpy as np
+import pytest
+
+from gopi_geo.bench.boxroom import BoxRoom, look_at
+from gopi_geo.errors import GopiInputError
+from gopi_geo.geometry.planes import fit_plane_lsq, fit_support_planes, plane_distance, plane_height_at, ransac_plane
+from gopi_geo.geometry.pointcloud import backproject_valid
+from gopi_geo.geometry.scene import analyze_scene
+from gopi_geo.types import SceneObservation
+
+
+def test_lsq_plane_exact():
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-1, 1, (50, 2))
+    P = np.c_[xy, 0.1 * xy[:, 0] - 0.2 * xy[:, 1] + 0.5]  # z = 0.1 x - 0.2 y + 0.5
+    pl = fit_plane_lsq(P)
+    if pl[2] < 0:
+        pl = -pl
+    n = np.array([-0.1, 0.2, 1.0]) / np.linalg.norm([-0.1, 0.2, 1.0])
+    np.testing.assert_allclose(pl[:3], n, atol=1e-12)
+    np.testing.assert_allclose(plane_height_at(pl, [[0.0, 0.0], [1.0, 1.0]]), [0.5, 0.4], atol=1e-12)
+    with pytest.raises(GopiInputError):
+        fit_plane_lsq(P[:2])
+
+
+def test_ransac_horizontal_ignores_a_bigger_tilted_plane():
+    rng = np.random.default_rng(1)
+    floor = np.c_[rng.uniform(-2, 2, (400, 2)), np.full(400, -0.3)]
+    ramp_xy = rng.uniform(-2, 2, (1200, 2))
+    ramp = np.c_[ramp_xy, 0.5 * ramp_xy[:, 0] + 1.0]  # 26.6 degrees: rejected as not horizontal
+    P = np.concatenate([floor, ramp])
+    pl, inl = ransac_plane(P, rng, threshold=0.01, kind="horizontal")
+    assert abs(abs(pl[2]) - 1.0) < 1e-12 and plane_distance(pl, [0, 0, -0.3]) == pytest.approx(0.0, abs=1e-12)
+    assert inl[:400].all() and inl[400:].sum() < 30
+    pl, _ = ransac_plane(P, rng, threshold=0.01, kind="any")
+    assert abs(pl[2]) < 0.95  # unconstrained: the larger ramp wins
+
+
+def test_floor_and_ceiling_of_the_box_room(scene, box_room):
+    P, _, _ = backproject_valid(scene.depth, scene.camera)
+    sp = fit_support_planes(P[::3], scene.camera.center, np.random.default_rng(0))
+    assert sp.floor_source == "ransac" and sp.ceiling_source == "ransac"
+    xy = np.array([[0.0, 0.0], [3.0, -2.0]])
+    np.testing.assert_allclose(sp.floor_z(xy), box_room.floor_z, atol=1e-5)   # 0.35 (float32 depth: ~1e-6 m)
+    np.testing.assert_allclose(sp.ceiling_z(xy), box_room.ceiling_z, atol=1e-5)  # 3.05
+    assert sp.floor[2] > 0.999 and sp.ceiling[2] < -0.999  # normals into the room
+
+
+def test_noisy_rotated_room_floor_mostly_masked(noisy_room):
+    room, scene, masked = noisy_room
+    assert masked >= 0.3
+    g = analyze_scene(scene)
+    assert g.support.floor_source == "ransac" and g.support.ceiling_source == "ransac"
+    assert abs(float(g.support.floor_z(np.zeros(2))) - room.floor_z) < 0.01
+    assert abs(float(g.support.ceiling_z(np.zeros(2))) - room.ceiling_z) < 0.01
+
+
+def _room_view(eye, target, fov):
+    room = BoxRoom(size=(6.0, 5.0, 2.7), yaw=0.3, offset=(1.2, -0.7), floor_z=0.35)
+    w = room.world_from_room
+    cam = look_at(w.transform(eye), w.transform(target), 160, 120, fov)
+    depth, _, rgb = room.render(cam)
+    mask = np.zeros(depth.shape, bool)
+    mask[50:70, 70:90] = True
+    return room, SceneObservation(rgb, depth, mask, cam)
+
+
+def test_fallbacks_when_floor_or_ceiling_unseen():
+    room, sc = _room_view([0, 0, 1.6], [0.1, 0.0, 2.7], 50)  # only the ceiling in view
+    g = analyze_scene(sc)
+    assert g.support.floor_source == "camera_height" and "floor:camera_height" in g.fallbacks
+    assert float(g.support.floor_z(np.zeros(2))) == pytest.approx(room.floor_z + 1.6 - 1.4)
+    assert float(g.support.ceiling_z(np.zeros(2))) == pytest.approx(room.ceiling_z, abs=1e-6)
+    room, sc = _room_view([0, 0, 1.4], [0.1, 0.0, 0.0], 50)  # only the floor in view
+    g = analyze_scene(sc)
+    assert g.support.ceiling_source == "floor_plus_default" and "ceiling:floor_plus_default" in g.fallbacks
+    assert float(g.support.ceiling_z(np.zeros(2))) == pytest.approx(room.floor_z + 2.6, abs=1e-6)
+    room, sc = _room_view([-1.0, 0, 1.4], [3.0, 0.0, 1.2], 30)  # a wall, no floor, no ceiling
+    g = analyze_scene(sc)
+    assert g.support.floor_source == "lowest_points"
+    lowest = sc.camera.backproject_depth(sc.depth, sc.valid)[0][:, 2].min()
+    assert lowest <= float(g.support.floor_z(np.zeros(2))) < lowest + 0.05
