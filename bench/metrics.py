@@ -57,15 +57,17 @@ class MetricConfig:
 
     bev_res: BEV raster cell, metres; footprint_close_px: closing radius (cells) that turns the splatted
     furniture points into a solid footprint; splat_m: world size of one projected furniture point (its
-    splat is this wide in pixels at its depth, at most max_splat_px); depth_eps: a furniture point is
-    visible where the scene depth is >= its depth - depth_eps; max_points: furniture points used (a
-    deterministic stride subsample above this).
+    splat is this wide in pixels at its depth, at most max_splat_px). The default 0 gives every point
+    its own pixel only: the frustum metric needs the bounding rectangle of the visible pixels, whose
+    extremes are points, and wider splats bleed past occlusion edges (a chair leg beside a closer object
+    then "shows" on the floor behind). depth_eps: a furniture point is visible where the scene depth is
+    >= its depth - depth_eps; max_points: furniture points used (a deterministic stride subsample above).
     """
 
     bev_res: float = 0.01
     footprint_close_px: int = 2
-    splat_m: float = 0.012
-    max_splat_px: int = 4
+    splat_m: float = 0.0
+    max_splat_px: int = 3
     depth_eps: float = 0.03
     max_points: int = 40_000
 
