@@ -1,0 +1,70 @@
+import numpy as np
+import pytest
+
+from gopi_geo import furniture
+from gopi_geo.bench.boxroom import box_mesh
+from gopi_geo.geometry.checks import check_all, check_frustum, check_support, check_walls
+from gopi_geo.geometry.collision import prepare_furniture
+from gopi_geo.geometry.scene import GeometryConfig, analyze_scene
+from gopi_geo.types import Pose
+
+
+@pytest.fixture(scope="module")
+def geom(scene):
+    return analyze_scene(scene)
+
+
+@pytest.fixture(scope="module")
+def cube(cube_prior):
+    return prepare_furniture(cube_prior)
+
+
+def test_support_floor_and_ceiling(geom, cube, box_room):
+    t = np.array([[1.0, 0.0, box_room.floor_z], [1.0, 0.0, box_room.floor_z + 0.1], [2.0, -1.0, box_room.floor_z - 0.02]])
+    r = check_support(geom, cube, t, np.zeros(3))
+    np.testing.assert_allclose(r.value, [0.0, 0.1, -0.02], atol=1e-5)
+    assert r.passed.tolist() == [True, False, True]
+    lamp = prepare_furniture(furniture.from_mesh(box_mesh((0.4, 0.4, 0.3)), "lamp", "ceiling", voxel_size=0.02))
+    t = np.array([[1.0, 0.0, box_room.ceiling_z - 0.3], [1.0, 0.0, box_room.ceiling_z - 0.5]])
+    r = check_support(geom, lamp, t, np.zeros(2))
+    np.testing.assert_allclose(r.value, [0.0, 0.2], atol=1e-5)
+    assert r.passed.tolist() == [True, False]
+
+
+def test_wall_check_penetration(geom, cube, box_room):
+    poses = [box_room.to_world(Pose(p, 0.0)) for p in ([2.75, -1.0, 0.0], [3.4, -1.0, 0.0], [0.0, -1.0, 0.0])]
+    t, yaw = np.array([p.t for p in poses]), np.array([p.yaw for p in poses])
+    r = check_walls(geom, cube, t, yaw)
+    # shrunk footprint (0.44 m) in a 7 x 7 grid: at x = 3.4 its columns lie 0.18 .. 0.62 m behind the wall
+    want = np.percentile(np.repeat(np.linspace(0.18, 0.62, 7), 7), 95)
+    assert r.value[0] == 0.0 and r.value[2] == 0.0
+    assert r.value[1] == pytest.approx(want, abs=1e-3) and r.max_depth[1] == pytest.approx(0.62, abs=1e-3)
+    assert r.passed.tolist() == [True, False, True]
+
+
+def test_frustum_check_inside_and_outside_m(geom, scene, box_room):
+    small = prepare_furniture(furniture.from_mesh(box_mesh((0.25, 0.25, 0.25)), "box", "floor", voxel_size=0.02))
+    u0, v0, u1, v1 = scene.mask_rect
+    uv = np.array([(u0 + u1) / 2, (v0 + v1) / 2 + 8])
+    # the floor point seen through M's centre (depth along the pixel's ray down to the floor plane)
+    ray = scene.camera.rays(uv)
+    c = scene.camera.center
+    p = c + ray * (box_room.floor_z - c[2]) / ray[2]
+    far = box_room.to_world(Pose([-1.5, 2.0, 0.0], 0.0)).t
+    r = check_frustum(geom, small, np.stack([p, far]), np.zeros(2))
+    assert r.value[0] == 0.0 and r.passed[0]   # its whole visible rectangle lies in M
+    ru0, rv0, ru1, rv1 = r.rect[0]
+    assert u0 <= ru0 <= ru1 <= u1 and v0 <= rv0 <= rv1 <= v1
+    assert 0.05 < r.coverage[0] < 1.0 and r.inside[0] == 1.0
+    assert not r.passed[1] and r.value[1] > 0.9 and r.inside[1] == 0.0
+
+
+def test_check_all_and_determinism(geom, scene, cube, box_room):
+    t = np.array([box_room.to_world(Pose([0.0, -1.0, 0.0], 0.0)).t])
+    out = check_all(geom, cube, t, np.zeros(1))
+    assert set(out) == {"collision", "free_space", "support", "frustum", "walls", "passed"}
+    assert out["passed"].shape == (1,)
+    g2 = analyze_scene(scene, GeometryConfig())
+    np.testing.assert_array_equal(g2.points, geom.points)
+    np.testing.assert_array_equal(g2.support.floor, geom.support.floor)
+    assert g2.room_yaw == geom.room_yaw and g2.grid.n_occupied == geom.grid.n_occupied
