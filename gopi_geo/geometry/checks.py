@@ -12,9 +12,8 @@ import numpy as np
 
 from .collision import (CollisionCheck, FreeSpaceCheck, FurnitureGeometry, check_collision, check_free_space,
                         check_poses, pose_points)
-from .frustum import frustum_signed_distances
 from .planes import plane_height_at
-from .projection import mask_coverage, overflow_ratio, visible_rect, zbuffer_visibility
+from .projection import mask_coverage, overflow_ratio, project_posed, visibility_at, visible_rect
 from .scene import GeometryConfig, SceneGeometry
 from .walls import wall_penetration
 
@@ -91,13 +90,18 @@ def check_frustum(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, max_over
     mo = GeometryConfig.max_overflow if max_overflow is None else max_overflow
     eps = GeometryConfig.zbuffer_eps if eps is None else eps
     cell = GeometryConfig.coverage_cell if coverage_cell is None else coverage_cell
-    W = pose_points(furn.points, T, Y)
-    vis, pix, _, _ = zbuffer_visibility(geom.camera, W, geom.depth, geom.mask, eps)
-    rect = visible_rect(pix, vis, geom.camera.width)
+    cam = geom.camera
+    pix, z, ok = project_posed(cam, furn.points, T, Y)
+    vis = visibility_at(pix, z, ok, geom.depth, geom.mask, eps)
+    rect = visible_rect(pix, vis, cam.width)
     r = overflow_ratio(rect, geom.mask_sat)
     cov = mask_coverage(pix, vis, geom.mask, cell)
     nvis = vis.sum(1)
-    inside = (frustum_signed_distances(geom.frustum, W).max(-1) <= 0).mean(1)
+    # inside the lateral frustum <=> projecting into M's rectangle (its planes pass through the pixel
+    # edges u0 - 0.5 .. u1 + 0.5), up to points exactly on a plane
+    u0, v0, u1, v1 = geom.frustum_rect
+    u, v = pix % cam.width, pix // cam.width
+    inside = (ok & (u >= u0) & (u <= u1) & (v >= v0) & (v <= v1)).mean(1)
     return FrustumCheck((nvis > 0) & (r <= mo), r, rect, cov, nvis, inside)
 
 

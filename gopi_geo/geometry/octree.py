@@ -60,10 +60,9 @@ def octomap_binary(keys: np.ndarray) -> bytes:
         lo = np.where(idx < 4, val, 0)
         hi = np.where(idx >= 4, val, 0)
         par = np.searchsorted(parents, children >> 3)
-        b_lo = np.zeros(len(parents), np.int64)
-        b_hi = np.zeros(len(parents), np.int64)
-        np.add.at(b_lo, par, lo)  # distinct children of one parent set distinct bits: add == or
-        np.add.at(b_hi, par, hi)
+        # distinct children of one parent set distinct bits, so a sum is their bitwise or
+        b_lo = np.bincount(par, weights=lo, minlength=len(parents)).astype(np.int64)
+        b_hi = np.bincount(par, weights=hi, minlength=len(parents)).astype(np.int64)
         order_keys.append(parents << (3 * (TREE_DEPTH - d)))
         depths.append(np.full(len(parents), d, np.int64))
         bytes_lo.append(b_lo)

@@ -36,11 +36,13 @@ def backproject_valid(depth: np.ndarray, camera: Camera, valid: np.ndarray | Non
     Returns (points (N, 3) world metres, rows (N,) int64, cols (N,) int64), in row-major pixel order.
     """
     D = _check_depth(depth, camera)
-    ok = np.isfinite(D) & (D > 0)
+    ok = D > 0  # False for NaN
+    ok &= D < np.inf
     if valid is not None:
         ok &= np.asarray(valid, bool)
     idx = np.flatnonzero(ok)
-    rows, cols = np.divmod(idx, camera.width)
+    rows = idx // camera.width
+    cols = idx - rows * camera.width
     return backproject_pixels(D, camera, rows, cols), rows, cols
 
 

@@ -72,12 +72,18 @@ def zbuffer_visibility(camera: Camera, points: np.ndarray, depth: np.ndarray, ma
     if D.shape != (camera.height, camera.width):
         raise GopiInputError("depth", f"shape {D.shape} does not match camera {camera.height}x{camera.width}")
     pix, z, ok = project_pixels(camera, points)
-    d = D.reshape(-1)[pix]
+    return visibility_at(pix, z, ok, D, mask, eps), pix, ok, z
+
+
+def visibility_at(pix: np.ndarray, z: np.ndarray, in_image: np.ndarray, depth: np.ndarray,
+                  mask: np.ndarray | None = None, eps: float = 0.03) -> np.ndarray:
+    """The visibility test of ``zbuffer_visibility`` for already projected points (pix, z, in_image
+    from ``project_pixels`` / ``project_posed``); depth (H, W), mask (H, W) bool or None."""
+    d = np.asarray(depth).reshape(-1)[pix]
     unknown = ~(d > 0)
     if mask is not None:
         unknown |= np.asarray(mask, bool).reshape(-1)[pix]
-    vis = ok & (unknown | (z <= d + eps))
-    return vis, pix, ok, z
+    return in_image & (unknown | (z <= d + eps))
 
 
 def visible_rect(pix: np.ndarray, visible: np.ndarray, width: int) -> np.ndarray:
@@ -148,6 +154,7 @@ def mask_coverage(pix: np.ndarray, visible: np.ndarray, mask: np.ndarray, cell: 
     cellid = (pf // W // cell) * gw + (pf % W) // cell
     hit = vf & mcell[cellid]
     key = np.arange(n)[:, None] * (gh * gw) + cellid
-    uniq = np.unique(key[hit])
-    counts = np.bincount(uniq // (gh * gw), minlength=n)
+    seen = np.zeros(n * gh * gw, bool)
+    seen[key[hit]] = True
+    counts = seen.reshape(n, gh * gw).sum(1)
     return (counts / max(n_m, 1)).reshape(lead)

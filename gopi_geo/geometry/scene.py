@@ -73,7 +73,7 @@ class SceneGeometry:
     obstacle points with its FCL OcTree; depth (H, W) float32 masked depth (0 = unknown), mask (H, W)
     bool M, structure (H, W) bool (pixels seeing floor / ceiling / wall), mask_sat summed-area table
     of M; frustum: the insertion frustum; camera; fallbacks: human-readable list of the fallbacks
-    used; timings_s: seconds per stage.
+    used; timings_s: seconds per stage; frustum_rect: M's bounding rectangle (u0, v0, u1, v1).
     """
 
     points: np.ndarray
@@ -95,6 +95,7 @@ class SceneGeometry:
     camera: Any
     fallbacks: list
     timings_s: dict
+    frustum_rect: tuple = (0, 0, -1, -1)
 
 
 def structure_masks(points: np.ndarray, support: SupportPlanes, walls: list[Wall], tol: float,
@@ -125,8 +126,7 @@ def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConf
     rng = np.random.default_rng(cfg.seed)
     cam = scene.camera
     depth = scene.depth
-    valid = depth > 0
-    P, rows, cols = backproject_valid(depth, cam, valid)
+    P, rows, cols = backproject_valid(depth, cam)
     C = scene.rgb[rows, cols]
     tm["backproject"] = time.perf_counter() - t0
     t1 = time.perf_counter()
@@ -179,4 +179,4 @@ def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConf
     for a in (pts, colors, S, normals, n_ok, structure, mask_sat):
         a.setflags(write=False)
     return SceneGeometry(pts, colors, S, normals, n_ok, support, walls, yaw, yaw_src, bev, grid, depth,
-                         scene.mask, structure, mask_sat, frustum, cam, fallbacks, tm)
+                         scene.mask, structure, mask_sat, frustum, cam, fallbacks, tm, scene.mask_rect)
