@@ -88,16 +88,20 @@ def available_methods() -> list[str]:
 
 
 # ----------------------------------------------------------------------------- the trivial baseline
-def _support_planes(scene: SceneObservation, seed: int):
-    """Floor and ceiling planes of the scene points outside M (gopi_geo.geometry.planes RANSAC on a
-    fixed-stride subsample of at most 20,000 points)."""
-    from .geometry.planes import fit_support_planes
+def _support_heights(scene: SceneObservation, lo_pct: float = 2.0, hi_pct: float = 98.0) -> tuple[float, float]:
+    """Robust floor and ceiling heights (world z, metres): low / high percentiles of the z of the scene
+    points back-projected outside M.
 
+    A private, minimal helper of the trivial baseline on purpose. gopi_geo.geometry.planes has a RANSAC
+    floor/ceiling fit, but on the generated benchmark (commit b300011) it returns planes tilted by up to
+    its 10 deg limit, whose height far from the world origin is off by up to ~1 m; a baseline should not
+    inherit that (and should stay trivial). Revisit when the fit is level.
+    """
     pts, _, _ = scene.camera.backproject_depth(scene.depth, ~scene.mask)
     if len(pts) == 0:
         raise GopiInputError("scene.depth", "no valid depth outside the mask")
-    pts = pts[:: max(1, len(pts) // 20_000)]
-    return fit_support_planes(pts, scene.camera.center, np.random.default_rng(seed))
+    z = pts[:, 2]
+    return float(np.percentile(z, lo_pct)), float(np.percentile(z, hi_pct))
 
 
 def trivial(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0) -> Placement:
@@ -106,9 +110,9 @@ def trivial(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0) -
 
     The frustum centre is the point on the ray through the centre of M's bounding rectangle at the median
     valid scene depth of a band of pixels around M (how far the frustum reaches); its z is replaced by the
-    floor height there (floor objects) or the ceiling height minus the furniture height (ceiling objects),
-    from ``gopi_geo.geometry.planes.fit_support_planes``. The yaw turns the front (+x) toward the camera
-    centre in xy. Deterministic for a given seed (the RANSAC's).
+    floor height (floor objects) or the ceiling height minus the furniture height (ceiling objects), both
+    low / high percentiles of the scene points' z (``_support_heights``). The yaw turns the front (+x)
+    toward the camera centre in xy. Deterministic; ``seed`` is unused.
     """
     u0, v0, u1, v1 = scene.mask_rect
     H, W = scene.depth.shape
@@ -121,8 +125,7 @@ def trivial(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0) -
         depths = scene.depth[scene.depth > 0]
     d = float(np.median(depths)) if len(depths) else 3.0
     c = scene.camera.backproject(np.array([(u0 + u1) / 2.0, (v0 + v1) / 2.0]), np.array(d))
-    planes = _support_planes(scene, seed)
-    floor_z, ceil_z = float(planes.floor_z(c[:2])), float(planes.ceiling_z(c[:2]))
+    floor_z, ceil_z = _support_heights(scene)
     z = ceil_z - furniture.height if furniture.support == "ceiling" else floor_z
     to_cam = scene.camera.center[:2] - c[:2]
     yaw = math.atan2(to_cam[1], to_cam[0])
