@@ -116,7 +116,7 @@ def _full_silhouette(W: SceneWorld, k: int, cam: Camera, cfg) -> float:
     if np.any(hi <= lo):
         return 0.0
     area = float(np.prod(hi - lo))
-    step = max(1, int(np.sqrt(area / 40000.0)))
+    step = max(1, int(np.sqrt(area / 12000.0)))
     uu, vv = np.meshgrid(np.arange(lo[0], hi[0] + 1, step), np.arange(lo[1], hi[1] + 1, step))
     dirs = cam.rays(np.stack([uu.ravel(), vv.ravel()], -1))
     _, face, _ = r.cast(cam.center, dirs)
@@ -170,7 +170,9 @@ def _object_views(mesh: Mesh, cfg: GeneratorConfig) -> list[FurnitureView]:
         T[:3, :3] = np.stack([x, np.cross(fwd, x), fwd], 1)
         T[:3, 3] = eye
         cam = Camera(K, T, S, S)
-        rgb, depth, inst, _ = r.render(cam)
+        uv, _ = cam.project(mesh.vertices)
+        win = (np.floor(uv.min(0)[0]) - 1, np.floor(uv.min(0)[1]) - 1, np.ceil(uv.max(0)[0]) + 1, np.ceil(uv.max(0)[1]) + 1)
+        rgb, depth, inst, _ = r.render(cam, window=win)
         views.append(FurnitureView(rgb, depth, inst >= 0, cam))
     return views
 
@@ -203,7 +205,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
     free = prep(region)
     cand = [k for k in range(len(items)) if k not in used] or list(range(len(items)))
     npx = cfg.width * cfg.height
-    for _ in range(cfg.tries_per_view):
+    for tries in range(cfg.tries_per_view):
         k = int(cand[rng.integers(len(cand))])
         cam = _sample_camera(W, k, rng, cfg, free)
         if cam is None:
@@ -251,7 +253,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
             extra={"generator_version": __version__, "seed": int(seed), "split": split, "scene_id": f"{split}_{scene:06d}",
                    "scene_index": int(scene), "view_index": int(view), "scene_attempt": int(W.attempt), "room_type": W.room_type,
                    "category": it.category, "support": fm.SUPPORT[it.category], "target_box": _box_json(W, k),
-                   "target_instance": int(k),
+                   "target_instance": int(k), "camera_tries": tries + 1,
                    "mask_rect": [u0, v0, u1, v1], "visible_pixels": vis, "visible_ratio": round(float(ratio), 4),
                    "free_orientation": bool(it.free), "noise": bool(cfg.noise), "wall_thickness": float(room.wall_thickness),
                    "openings": [_opening_json(room, o) for o in room.openings]})

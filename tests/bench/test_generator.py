@@ -165,3 +165,32 @@ def test_tiny_split_loads():
         ref = load_reference(TINY / n)
         assert isinstance(ref.pose, Pose) and ref.extra["split"] == n.split("/")[0]
         assert case.furniture.category == ref.extra["category"] and len(case.furniture.views) == 3
+
+
+def test_rendered_pixels_follow_opencv_K_exactly():
+    from gopi_geo.bench.generator.mesh import quad
+    from gopi_geo.bench.generator.render import Renderer
+    from gopi_geo.types import Camera
+
+    K = np.array([[100.0, 0, 79.5], [0, 100.0, 59.5], [0, 0, 1]])
+    cam = Camera(K, np.eye(4), 160, 120)
+    # a plane at z = 2 whose left edge projects to u = 100.25 (pixel centres are at integer u)
+    x_edge = (100.25 - 79.5) / 100.0 * 2.0
+    m = quad((x_edge, -5, 2), (x_edge, 5, 2), (9, 5, 2), (9, -5, 2), (200, 200, 200))
+    _, depth, inst, _ = Renderer(m, np.zeros(2, np.int32)).render(cam)
+    hit_cols = np.flatnonzero((inst >= 0).all(0))
+    assert hit_cols[0] == 101 and (inst[:, :101] == -2).all()
+    assert np.allclose(depth[:, 101:], 2.0, atol=1e-5)  # depth along camera z, not ray length
+
+
+def test_sensor_noise_is_seeded_and_realistic():
+    cfg = GeneratorConfig(width=160, height=120, object_resolution=32, noise=True)
+    (c1, r1), = generate_scene(4, "val", 0, 1, cfg)
+    (c2, _), = generate_scene(4, "val", 0, 1, cfg)
+    (c0, _), = generate_scene(4, "val", 0, 1, CFG)
+    assert np.array_equal(c1.scene.depth, c2.scene.depth) and r1.extra["noise"]
+    both = (c1.scene.depth > 0) & (c0.scene.depth > 0)
+    err = np.abs(c1.scene.depth[both] - c0.scene.depth[both])
+    assert 0 < np.median(err) < 0.02
+    dropped = (c0.scene.depth > 0) & (c1.scene.depth == 0)
+    assert 0.005 < dropped.mean() < 0.2
