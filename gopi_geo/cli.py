@@ -41,6 +41,19 @@ from .bench.generator.cli import make_cmd as _bench_make, show_cmd as _bench_sho
 bench.add_command(_bench_make); bench.add_command(_bench_show)  # noqa: E702
 
 
+from .placer.cli import place_cmd as _place  # noqa: E402
+main.add_command(_place)
+
+
+@main.group()
+def train():
+    """Train the learned models (the candidate scorer)."""
+
+
+from .scorer.cli import train_scorer_cmd as _train_scorer  # noqa: E402
+train.add_command(_train_scorer)
+
+
 @main.command()
 @click.argument("case_dir", type=click.Path(path_type=Path), default=EXAMPLE_CASE)
 @click.option("--out", type=click.Path(path_type=Path), default=Path("runs/inspect.png"), show_default=True,

@@ -57,3 +57,78 @@ def plot_case(case, path, dpi: int = 100) -> Path:
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
+
+
+def _footprint(pose, bounds) -> np.ndarray:
+    """(5, 2) closed outline of the posed furniture's bounding-box footprint in world xy."""
+    (x0, y0), (x1, y1) = bounds[0, :2], bounds[1, :2]
+    c = np.array([[x0, y0, 0], [x1, y0, 0], [x1, y1, 0], [x0, y1, 0], [x0, y0, 0]])
+    return pose.transform(c)[:, :2]
+
+
+def plot_placement(scene, furniture, placement, path, candidates=None, scores=None, dpi: int = 100) -> Path:
+    """Write a PNG of a placement: left, the RGB with M outlined and the posed furniture's visible
+    points overlaid; right, a top-down plan with the observed points, detected walls, the frustum's
+    footprint, the checked candidates coloured by ranking score, the alternatives and the chosen pose.
+
+    candidates: an optional placer CandidateSet (gives walls, frustum and candidates); scores (N,).
+    """
+    plt = _plt()
+    from .geometry.projection import zbuffer_visibility as zvis
+
+    pose = placement.pose
+    cam = scene.camera
+    fig, axs = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1.25, 1]})
+    ax = axs[0]
+    ax.imshow(scene.rgb)
+    W = pose.transform(furniture.points[:: max(1, len(furniture.points) // 6000)])
+    vis, pix, ok, _ = zvis(cam, W[None], scene.depth, scene.mask)
+    vis, pix = vis[0], pix[0]
+    cols = furniture.colors[:: max(1, len(furniture.points) // 6000)]
+    ax.scatter(pix[vis] % cam.width, pix[vis] // cam.width, c=cols[vis] / 255.0, s=2, alpha=0.8)
+    draw_mask_rect(ax, scene)
+    ax.set_xlim(-0.5, cam.width - 0.5)
+    ax.set_ylim(cam.height - 0.5, -0.5)
+    feas = "feasible" if placement.feasible else "NOT feasible"
+    ax.set_title(f"{furniture.category} by {placement.method}: {feas}, score {placement.score:.2f}")
+    ax.axis("off")
+
+    ax = axs[1]
+    P, _, _ = cam.backproject_depth(scene.depth, scene.valid)
+    P = P[:: max(1, len(P) // 20000)]
+    ax.scatter(P[:, 0], P[:, 1], c=P[:, 2], cmap="Greys", s=0.3, alpha=0.5)
+    if candidates is not None:
+        g = candidates.geom
+        for w in g.walls:
+            n = w.plane[:2] / np.linalg.norm(w.plane[:2])
+            u = np.array([-n[1], n[0]])
+            base = -w.plane[3] / np.linalg.norm(w.plane[:2]) * n
+            seg = np.stack([base + w.extent[0] * u, base + w.extent[1] * u])
+            ax.plot(seg[:, 0], seg[:, 1], color="tab:red", lw=2.5)
+        fr = g.frustum
+        for z in (fr.z_near, fr.z_far):
+            c4 = fr.corners(z)
+            ax.plot(*np.vstack([c4, c4[:1]])[:, :2].T, color="tab:orange", lw=0.8, ls="--")
+        for r in fr.rays:
+            seg = np.stack([fr.center + fr.z_near * r, fr.center + fr.z_far * r])
+            ax.plot(seg[:, 0], seg[:, 1], color="tab:orange", lw=0.8, ls="--")
+        sc = ax.scatter(candidates.t[:, 0], candidates.t[:, 1], c=scores, cmap="viridis", s=10, zorder=3)
+        fig.colorbar(sc, ax=ax, fraction=0.046, label="candidate score")
+    for alt in placement.alternatives:
+        ax.plot(*_footprint(alt.pose, furniture.bounds).T, color="tab:blue", lw=0.8, alpha=0.7)
+    ax.plot(*_footprint(pose, furniture.bounds).T, color="tab:green", lw=2.2, zorder=4, label="chosen pose")
+    f = pose.front * 0.6 * max(furniture.size[0], 0.3)
+    ax.annotate("", xy=(pose.t[0] + f[0], pose.t[1] + f[1]), xytext=(pose.t[0], pose.t[1]),
+                arrowprops={"arrowstyle": "->", "color": "tab:green", "lw": 2}, zorder=5)
+    ax.plot(*cam.center[:2], marker="^", color="k", ms=8, label="camera")
+    ax.set_aspect("equal")
+    ax.set_xlabel("world x (m)")
+    ax.set_ylabel("world y (m)")
+    ax.set_title("top view: observed points, walls (red), frustum (orange), alternatives (blue)")
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path

@@ -127,6 +127,38 @@ def _horizontal(z: float, up: bool) -> np.ndarray:
     return np.array([0.0, 0.0, 1.0, -z]) if up else np.array([0.0, 0.0, -1.0, z])
 
 
+def horizontal_planes(z: np.ndarray, threshold: float, need: int, bin_size: float = 0.01,
+                      prominence: float = 2.0) -> list[tuple[float, int]]:
+    """Horizontal planes z = h among point heights ``z`` (N,): exhaustive 1-D consensus (every
+    ``bin_size`` height is a hypothesis, scored by its inliers within ``threshold``), keeping the
+    local maxima with at least ``need`` inliers and ``prominence`` times the inliers of the heights
+    3 thresholds above and below, each refined to the median of its inliers.
+    Returns [(h, n_inliers), ...] sorted by height."""
+    z = np.sort(np.asarray(z, dtype=np.float64))
+    if len(z) < need or len(z) == 0:
+        return []
+    hyp = np.arange(z[0], z[-1] + bin_size, bin_size)
+    cnt = np.searchsorted(z, hyp + threshold, "right") - np.searchsorted(z, hyp - threshold, "left")
+    w = int(round(2 * threshold / bin_size))  # one plane per 2-threshold band
+    off = int(round(3 * threshold / bin_size))
+    pad = np.r_[np.zeros(off, cnt.dtype), cnt, np.zeros(off, cnt.dtype)]
+    # a plane is a peak of the height density, not a slice of a vertical surface (a wall seen
+    # edge-on has as many points at every height): at least ``prominence`` times the density
+    # 3 thresholds above and below
+    around = np.maximum(pad[:len(cnt)], pad[2 * off:])
+    out = []
+    i = 0
+    while i < len(hyp):
+        c = cnt[i]
+        if c >= need and c == cnt[max(i - w, 0):i + w + 1].max() and c >= prominence * around[i]:
+            inl = z[(z >= hyp[i] - threshold) & (z <= hyp[i] + threshold)]
+            out.append((float(np.median(inl)), int(len(inl))))
+            i += w + 1
+        else:
+            i += 1
+    return out
+
+
 def fit_support_planes(points: np.ndarray, camera_center: np.ndarray, rng: np.random.Generator, *,
                        threshold: float = 0.03, max_tilt_deg: float = 10.0, min_inliers: int = 100,
                        min_inlier_frac: float = 0.01, max_planes: int = 4, n_hyp: int = 256,
@@ -134,48 +166,37 @@ def fit_support_planes(points: np.ndarray, camera_center: np.ndarray, rng: np.ra
                        min_room_height: float = 2.0) -> SupportPlanes:
     """Floor and ceiling of (N, 3) world points (a subset of the scene, a few thousand points is enough).
 
-    Sequential horizontal RANSAC, run separately below and above the camera centre (the height
-    pre-filter: a whole-cloud RANSAC finds the ceiling first): among the planes with at least
-    ``max(min_inliers, min_inlier_frac * N)`` inliers, the floor is the lowest plane below the camera
-    (a table top is higher; a mostly masked floor still wins if a strip of it is seen) and the
-    ceiling the highest above it. Fallbacks are documented on ``SupportPlanes``.
+    Gravity is exactly -z (the case format), so floor and ceiling are exactly horizontal planes
+    z = h: a 1-D consensus over heights (``horizontal_planes``), run separately below and above the
+    camera centre (the height pre-filter: the ceiling is often the largest plane). Among the planes
+    with at least ``max(min_inliers, min_inlier_frac * N)`` inliers, the floor is the lowest one
+    below the camera (a table top is higher; a mostly masked floor still wins if a strip of it is
+    seen) and the ceiling the highest above it. Fallbacks are documented on ``SupportPlanes``.
+    ``max_tilt_deg``, ``max_planes``, ``n_hyp`` and ``rng`` are accepted for API compatibility; the
+    fit is exhaustive and deterministic.
     """
     P = np.asarray(points, dtype=np.float64)
     cz = float(np.asarray(camera_center, float)[2])
     need = max(min_inliers, int(min_inlier_frac * len(P)))
 
     def planes_in(Q):
-        found = []
-        rest = Q
-        for _ in range(max_planes):
-            if len(rest) < need:
-                break
-            plane, inl = ransac_plane(rest, rng, threshold=threshold, n_hyp=n_hyp, kind="horizontal",
-                                      max_tilt_deg=max_tilt_deg)
-            if plane is None or inl.sum() < need:
-                break
-            if plane[2] < 0:
-                plane = -plane
-            found.append((plane, int(inl.sum())))
-            rest = rest[~inl]
-        return found
+        return horizontal_planes(Q[:, 2], threshold, need)
 
     below = P[P[:, 2] < cz - 0.1]
     above = P[P[:, 2] > cz + 0.1]
     floors = planes_in(below)
     if floors:
-        fl, fn = min(floors, key=lambda f: -f[0][3])  # z0 = -d for an up normal: lowest
-        floor, f_src = fl, "ransac"
+        h, fn = floors[0]  # the lowest
+        floor, f_src = _horizontal(h, True), "ransac"
     elif len(below) >= 10:
         floor, f_src, fn = _horizontal(float(np.percentile(below[:, 2], 1.0)), True), "lowest_points", 0
     else:
         floor, f_src, fn = _horizontal(cz - default_camera_height, True), "camera_height", 0
     floor_z0 = -floor[3] / floor[2]
-    ceils = planes_in(above)
-    ceils = [c for c in ceils if -c[0][3] - floor_z0 >= min_room_height]
+    ceils = [c for c in planes_in(above) if c[0] - floor_z0 >= min_room_height]
     if ceils:
-        cl, cn = max(ceils, key=lambda c: -c[0][3])
-        ceiling, c_src = -cl, "ransac"
+        h, cn = ceils[-1]  # the highest
+        ceiling, c_src = _horizontal(h, False), "ransac"
     else:
         cn = 0
         hi = float(np.percentile(above[:, 2], 99.0)) if len(above) >= 10 else -np.inf

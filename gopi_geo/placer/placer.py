@@ -220,7 +220,8 @@ class Placer:
         if furn.support == "ceiling":
             if free_z:
                 floor = float(geom.support.floor_z(cam_xy)[0])
-                lo = max(geom.camera.center[2] + 0.2, floor + cfg.min_ceiling_height)
+                # the ceiling is at least as high as anything seen
+                lo = max(geom.camera.center[2] + 0.2, floor + cfg.min_ceiling_height, float(geom.points[:, 2].max()))
                 tops = np.arange(lo, max(lo, floor + cfg.max_ceiling_height) + 1e-9, cfg.ceiling_step)
             else:
                 tops = geom.support.ceiling_z(cam_xy)
@@ -320,6 +321,12 @@ class Placer:
         Never raises for an impossible request: if no candidate passes every check, the least
         violating is returned with ``feasible=False``.
         """
+        return self.place_with_candidates(scene, furniture, k, seed)[0]
+
+    def place_with_candidates(self, scene: SceneObservation, furniture: FurniturePrior, k: int | None = None,
+                              seed: int = 0):
+        """``place``, also returning the checked CandidateSet and its ranking scores (N,) (for pictures
+        and analysis)."""
         if not isinstance(scene, SceneObservation):
             raise GopiInputError("scene", f"expected a SceneObservation, got {type(scene).__name__}")
         if not isinstance(furniture, FurniturePrior):
@@ -349,7 +356,7 @@ class Placer:
             extra={"n_candidates": int(cs.n_generated), "n_checked": int(len(cs.t)), "n_feasible": int(feasible.sum()),
                    "room_yaw": float(g.room_yaw), "room_yaw_source": g.room_yaw_source,
                    "floor_source": g.support.floor_source, "ceiling_source": g.support.ceiling_source,
-                   "frustum_z": [float(g.frustum.z_near), float(g.frustum.z_far)]})
+                   "frustum_z": [float(g.frustum.z_near), float(g.frustum.z_far)]}), cs, score
 
 
 def place(scene: SceneObservation, furniture: FurniturePrior, method: str = "geo+scorer", k: int = 5, seed: int = 0,

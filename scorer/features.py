@@ -1,0 +1,117 @@
+"""Candidate features for the learned scorer, extracted in batch from a placer ``CandidateSet``.
+
+Descriptors (N, D): the placer's geometric descriptors (projection fit and overflow, frustum
+coverage, wall distances behind / in front / to the sides, room-axis alignment, free space ahead,
+collision and free-space measures, distance to the camera), the object's size and height above the
+floor, and a category one-hot. Local context (N, K, 4): the K scene points nearest to the
+candidate in xy within ``radius`` metres, in the candidate's frame (x forward, y left, z up from the
+floor), scaled by 1 / radius, with a 4th channel 1 for real points and 0 for padding.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# the placer's descriptor names, grouped for the ablation study
+DESCRIPTOR_GROUPS = {
+    "fit": ("fit_iou", "overflow", "coverage", "inside_frustum", "edge_left", "edge_top", "edge_right", "edge_bottom"),
+    "walls": ("wall_back", "wall_front", "wall_left", "wall_right", "wall_pen"),
+    "axes": ("axis_align", "faces_camera"),
+    "free_space": ("ahead_free", "ahead_blocked", "ahead_unknown", "under_occupied", "hidden", "behind_structure",
+                   "collision", "collides", "n_failed"),
+    "layout": ("cam_dist", "support_gap"),
+}
+DESCRIPTORS = tuple(n for g in DESCRIPTOR_GROUPS.values() for n in g)
+CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "chair", "office_chair", "armchair", "sofa",
+              "coffee_table", "tv_stand", "dining_table", "round_table", "bookshelf", "cabinet", "ceiling_lamp",
+              "floor_lamp")
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """radius (metres) and k (points) of the local context; context_voxel: scene point grid (metres)
+    used for the context; drop: descriptor groups to zero out (for ablations), "category", "size",
+    "context" are accepted too."""
+
+    radius: float = 1.5
+    k: int = 64
+    context_voxel: float = 0.08
+    drop: tuple = ()
+
+
+def feature_names(config: FeatureConfig = FeatureConfig()) -> tuple:
+    """Names of the descriptor columns, in order."""
+    return DESCRIPTORS + ("size_x", "size_y", "size_z", "height_above_floor") + tuple(f"cat_{c}" for c in CATEGORIES)
+
+
+def descriptor_matrix(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
+    """(N, D) float32 descriptors of the N candidates of a CandidateSet."""
+    n = len(cs.t)
+    cols = [np.asarray(cs.desc[name], np.float64).reshape(n) for name in DESCRIPTORS]
+    size = cs.furn.bounds[1] - cs.furn.bounds[0]
+    floor = cs.geom.support.floor_z(cs.t[:, :2])
+    cols += [np.full(n, size[0]), np.full(n, size[1]), np.full(n, size[2]), cs.t[:, 2] + cs.furn.bounds[0, 2] - floor]
+    onehot = np.zeros((n, len(CATEGORIES)))
+    if cs.prior.category in CATEGORIES:
+        onehot[:, CATEGORIES.index(cs.prior.category)] = 1.0
+    X = np.concatenate([np.stack(cols, 1), onehot], 1)
+    names = feature_names(config)
+    for g in config.drop:
+        idx = []
+        if g in DESCRIPTOR_GROUPS:
+            idx = [names.index(c) for c in DESCRIPTOR_GROUPS[g]]
+        elif g == "category":
+            idx = [i for i, c in enumerate(names) if c.startswith("cat_")]
+        elif g == "size":
+            idx = [names.index(c) for c in ("size_x", "size_y", "size_z", "height_above_floor")]
+        X[:, idx] = 0.0
+    return np.nan_to_num(X, nan=0.0, posinf=10.0, neginf=-10.0).astype(np.float32)
+
+
+def local_context(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
+    """(N, K, 4) float32 local scene points around each candidate, in the candidate's frame."""
+    from scipy.spatial import cKDTree
+
+    from gopi_geo.geometry.voxel import voxel_downsample
+
+    n, K, R = len(cs.t), config.k, config.radius
+    out = np.zeros((n, K, 4), np.float32)
+    if "context" in config.drop:
+        return out
+    P, _ = voxel_downsample(cs.geom.points, config.context_voxel)
+    if len(P) == 0:
+        return out
+    tree = cKDTree(P[:, :2])
+    d, idx = tree.query(cs.t[:, :2], k=min(K, len(P)), distance_upper_bound=R)
+    d = d.reshape(n, -1)
+    idx = idx.reshape(n, -1)
+    ok = np.isfinite(d)
+    Q = P[np.where(ok, idx, 0)]  # (N, k, 3)
+    rel = Q - cs.t[:, None, :]
+    c, s = np.cos(cs.yaw)[:, None], np.sin(cs.yaw)[:, None]
+    floor = cs.geom.support.floor_z(cs.t[:, :2])[:, None]
+    k = rel.shape[1]
+    out[:, :k, 0] = (c * rel[..., 0] + s * rel[..., 1]) / R
+    out[:, :k, 1] = (-s * rel[..., 0] + c * rel[..., 1]) / R
+    out[:, :k, 2] = (Q[..., 2] - floor) / R
+    out[:, :k, 3] = 1.0
+    out[:, :k][~ok] = 0.0
+    return out
+
+
+def candidate_features(cs, config: FeatureConfig = FeatureConfig()) -> tuple[np.ndarray, np.ndarray]:
+    """(descriptors (N, D), local context (N, K, 4)) of a CandidateSet."""
+    return descriptor_matrix(cs, config), local_context(cs, config)
+
+
+def pose_distance(t: np.ndarray, yaw: np.ndarray, ref_t: np.ndarray, ref_yaw: float, symmetry: int = 1,
+                  yaw_weight: float = 0.3) -> np.ndarray:
+    """Training label (N,): translation error (metres) + yaw_weight * symmetry-aware yaw error
+    (radians). symmetry: 1 none, 2 (180 degrees), 4 (90 degrees), 0 (rotationally symmetric)."""
+    e_t = np.linalg.norm(np.asarray(t) - ref_t, axis=1)
+    if symmetry == 0:
+        return e_t
+    period = 2 * np.pi / symmetry
+    dy = np.abs((np.asarray(yaw) - ref_yaw + period / 2) % period - period / 2)
+    return e_t + yaw_weight * dy

@@ -1,0 +1,73 @@
+"""Plugging a trained model into the placer: ``LearnedRanker.score_candidates(CandidateSet)``.
+
+The shipped default lives in ``gopi_geo/scorer/weights/`` (a few hundred KB, loaded from the
+package, never downloaded).
+"""
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from gopi_geo.errors import GopiInputError
+
+from .features import FeatureConfig, candidate_features
+from .model import CandidateScorer, GBRanker
+
+WEIGHTS_DIR = Path(__file__).parent / "weights"
+DEFAULT_MODEL = WEIGHTS_DIR / "scorer.pt"
+
+
+class LearnedRanker:
+    """A fitted CandidateScorer or GBRanker with the feature configuration it was trained with.
+
+    ``heuristic_blend`` adds that multiple of the placer's heuristic score (0 = the model alone)."""
+
+    def __init__(self, model, features: FeatureConfig = FeatureConfig(), heuristic_blend: float = 0.0):
+        self.model = model
+        self.features = features
+        self.heuristic_blend = heuristic_blend
+
+    def score_candidates(self, cs) -> np.ndarray:
+        """(N,) scores of a placer CandidateSet, higher is better."""
+        X, P = candidate_features(cs, self.features)
+        s = self.model.score(X, P if isinstance(self.model, CandidateScorer) and self.model.use_points else None)
+        if self.heuristic_blend:
+            from gopi_geo.placer.placer import heuristic_score
+
+            s = s + self.heuristic_blend * heuristic_score(cs.desc, cs.prior.category)
+        return s
+
+    def save(self, path) -> None:
+        """Write the model (``path``) and its feature config (``path`` + ".json")."""
+        path = Path(path)
+        self.model.save(path)
+        meta = {"model": type(self.model).__name__, "features": {"radius": self.features.radius, "k": self.features.k,
+                                                                  "context_voxel": self.features.context_voxel,
+                                                                  "drop": list(self.features.drop)},
+                "heuristic_blend": self.heuristic_blend}
+        Path(str(path) + ".json").write_text(json.dumps(meta, indent=2))
+
+    @classmethod
+    def load(cls, path) -> "LearnedRanker":
+        """Read a ranker written by ``save``."""
+        path = Path(path)
+        meta_path = Path(str(path) + ".json")
+        if not path.is_file() or not meta_path.is_file():
+            raise GopiInputError(str(path), "ranker weights (and their .json) are missing; train one with "
+                                            "`gopi-geo train scorer`")
+        meta = json.loads(meta_path.read_text())
+        kind = {"CandidateScorer": CandidateScorer, "GBRanker": GBRanker}.get(meta.get("model"))
+        if kind is None:
+            raise GopiInputError(str(meta_path), f"unknown model kind {meta.get('model')!r}")
+        f = meta.get("features", {})
+        fc = FeatureConfig(f.get("radius", 1.5), f.get("k", 64), f.get("context_voxel", 0.08), tuple(f.get("drop", ())))
+        return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
+
+
+@lru_cache(maxsize=1)
+def load_default_ranker() -> LearnedRanker:
+    """The shipped ranker (``weights/scorer.pt``), loaded once per process."""
+    return LearnedRanker.load(DEFAULT_MODEL)

@@ -1,0 +1,163 @@
+"""Training the candidate scorer: collect the placer's candidates on a benchmark split, label them by
+their distance to the reference pose, fit the models, plot the curves, keep the better one.
+
+Reference poses are read here (training labels) and nowhere in the placement path.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gopi_geo.errors import GopiInputError
+
+from .features import FeatureConfig, candidate_features, feature_names, pose_distance
+from .model import CandidateScorer, GBRanker, mean_top1_distance, top1_hit_rate
+
+
+@dataclass
+class CandidateData:
+    """Candidates of many cases: X (N, D), P (N, K, 4), groups (N,), dist (N,), heur (N,) the
+    heuristic score, feasible (N,) bool, cases (G,) case keys."""
+
+    X: np.ndarray
+    P: np.ndarray
+    groups: np.ndarray
+    dist: np.ndarray
+    heur: np.ndarray
+    feasible: np.ndarray
+    cases: list
+
+    def save(self, path) -> None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, X=self.X, P=self.P, groups=self.groups, dist=self.dist, heur=self.heur,
+                            feasible=self.feasible, cases=np.array(self.cases))
+
+    @classmethod
+    def load(cls, path) -> "CandidateData":
+        z = np.load(path)
+        return cls(z["X"], z["P"], z["groups"], z["dist"], z["heur"], z["feasible"], list(z["cases"]))
+
+    def subset(self, mask: np.ndarray) -> "CandidateData":
+        return CandidateData(self.X[mask], self.P[mask], self.groups[mask], self.dist[mask], self.heur[mask],
+                             self.feasible[mask], self.cases)
+
+
+def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureConfig()):
+    """Candidates of one case with features and labels: (X, P, dist, heur, feasible)."""
+    from gopi_geo.bench.metrics import symmetry_order
+    from gopi_geo.io import load_case, load_reference
+    from gopi_geo.placer.placer import Placer, heuristic_score
+
+    case, ref = load_case(case_dir), load_reference(case_dir)
+    cs = Placer().candidates(case.scene, case.furniture, seed)
+    X, P = candidate_features(cs, features)
+    dist = pose_distance(cs.t, cs.yaw, ref.pose.t, ref.pose.yaw, symmetry_order(case.furniture.category))
+    heur = heuristic_score(cs.desc, case.furniture.category)
+    return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.desc["n_failed"] == 0
+
+
+def _job(args):
+    d, seed, fc = args
+    try:
+        return str(d), case_candidates(d, seed, fc)
+    except GopiInputError as exc:
+        return str(d), exc
+
+
+def collect(case_dirs, seed: int = 0, features: FeatureConfig = FeatureConfig(), workers: int = 1,
+            progress: bool = True) -> CandidateData:
+    """Run the placer's candidate stage on every case folder and stack the results."""
+    from tqdm import tqdm
+
+    jobs = [(d, seed, features) for d in case_dirs]
+    if workers > 1:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(workers) as pool:
+            it = pool.imap(_job, jobs, chunksize=4)
+            results = list(tqdm(it, total=len(jobs), desc="candidates", disable=not progress))
+    else:
+        results = [_job(j) for j in tqdm(jobs, desc="candidates", disable=not progress)]
+    Xs, Ps, G, Ds, Hs, Fs, cases = [], [], [], [], [], [], []
+    for key, r in results:
+        if isinstance(r, Exception):
+            continue
+        X, P, dist, heur, feas = r
+        G.append(np.full(len(X), len(cases)))
+        cases.append(key)
+        Xs.append(X), Ps.append(P), Ds.append(dist), Hs.append(heur), Fs.append(feas)
+    if not cases:
+        raise GopiInputError("data", "no usable case to collect candidates from")
+    return CandidateData(np.concatenate(Xs), np.concatenate(Ps), np.concatenate(G), np.concatenate(Ds),
+                         np.concatenate(Hs), np.concatenate(Fs), cases)
+
+
+def selection_metrics(scores: np.ndarray, data: CandidateData) -> dict:
+    """How good the selection of ``scores`` is on ``data``, as the placer selects (feasible first):
+    mean label distance of the pick, and the share of cases whose pick is within 0.3 m."""
+    key = np.where(data.feasible, scores + 1e6, scores)
+    picks = []
+    for g in np.unique(data.groups):
+        i = np.flatnonzero(data.groups == g)
+        picks.append(data.dist[i[np.argmax(key[i])]])
+    picks = np.array(picks)
+    return {"mean_pick_dist": float(picks.mean()), "pick_within_0.3": float((picks <= 0.3).mean()),
+            "top1_hit": top1_hit_rate(key, data.dist, data.groups),
+            "oracle_within_0.3": float(np.mean([data.dist[data.groups == g].min() <= 0.3 for g in np.unique(data.groups)]))}
+
+
+def plot_history(history, path) -> Path:
+    """Training curve PNG: train / validation listwise loss and validation mean top-1 distance."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.2))
+    ax[0].plot(history.train_loss, label="train")
+    if history.val_loss:
+        ax[0].plot(history.val_loss, label="validation")
+    ax[0].axvline(history.best_epoch, color="grey", ls=":", label="kept")
+    ax[0].set_xlabel("epoch")
+    ax[0].set_ylabel("listwise loss")
+    ax[0].legend()
+    if history.val_top1_dist:
+        ax[1].plot(history.val_top1_dist, color="C2")
+    ax[1].set_xlabel("epoch")
+    ax[1].set_ylabel("val: distance of top-1 (m + 0.3 rad)")
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return Path(path)
+
+
+def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 40, seed: int = 0,
+               features: FeatureConfig = FeatureConfig(), progress: bool = True) -> dict:
+    """Fit the neural scorer and the gradient-boosting ranker, evaluate both (and the heuristic) on
+    val, save them under out_dir with a training curve and report.json; returns the report."""
+    from .ranker import LearnedRanker
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    names = feature_names(features)
+    report = {"n_train_cases": len(np.unique(train.groups)), "n_val_cases": len(np.unique(val.groups)),
+              "n_train_candidates": int(len(train.X)), "heuristic": selection_metrics(val.heur, val)}
+    t0 = time.perf_counter()
+    nn = CandidateScorer(epochs=epochs, seed=seed, feature_names=names).fit(
+        train.X, train.P, train.groups, train.dist, val.X, val.P, val.groups, val.dist, progress=progress)
+    report["nn"] = selection_metrics(nn.score(val.X, val.P), val) | {"fit_s": time.perf_counter() - t0,
+                                                                      "best_epoch": nn.history_.best_epoch}
+    LearnedRanker(nn, features).save(out / "scorer.pt")
+    plot_history(nn.history_, out / "training_curve.png")
+    t0 = time.perf_counter()
+    gb = GBRanker(seed=seed, feature_names=names).fit(train.X, None, train.groups, train.dist)
+    report["gb"] = selection_metrics(gb.score(val.X), val) | {"fit_s": time.perf_counter() - t0}
+    LearnedRanker(gb, features).save(out / "gb_ranker.pkl")
+    report["best"] = "nn" if report["nn"]["mean_pick_dist"] <= report["gb"]["mean_pick_dist"] else "gb"
+    (out / "report.json").write_text(json.dumps(report, indent=2))
+    return report
