@@ -36,7 +36,7 @@ def _methods(records):
     return list(dict.fromkeys(r["method"] for r in records))
 
 
-def plot_all(records: list[dict], out, dpi: int = 90) -> list[Path]:
+def plot_all(records: list[dict], out, dpi: int = 70) -> list[Path]:
     """Write the four single plots and a 2x2 overview (``curves.png``) into ``out``; return the paths."""
     import matplotlib
 
@@ -54,19 +54,19 @@ def plot_all(records: list[dict], out, dpi: int = 90) -> list[Path]:
         for a in (ax, ax_all):
             if key == "yaw":
                 q = np.linspace(0, 100, 101)
-                for m in methods:
+                for i, m in enumerate(methods):
                     for k, ls in (("yaw_err_deg", "-"), ("yaw_err_sym_deg", "--")):
                         v = _values(records, m, k)
                         y = np.percentile(np.where(np.isfinite(v), v, 180.0), q) if len(v) else q * np.nan
-                        a.plot(q, y, ls, label=f"{m}{' (sym)' if ls == '--' else ''}")
+                        a.plot(q, y, ls, color=f"C{i}", label=f"{m}{' (symmetry-aware)' if ls == '--' else ''}")
                 a.set_xlabel("percentile of cases")
                 a.set_ylabel("yaw error (deg)")
                 a.set_ylim(0, 180)
                 a.set_title("yaw-error percentiles (failures = 180°)")
             else:
                 label, th, _ = spec
-                for m in methods:
-                    a.plot(th, success_curve(_values(records, m, key), th), label=m)
+                for i, m in enumerate(methods):
+                    a.plot(th, success_curve(_values(records, m, key), th), color=f"C{i}", label=m)
                 a.set_xlabel(label)
                 a.set_ylabel("success (%)")
                 a.set_ylim(0, 101)
