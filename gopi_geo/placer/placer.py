@@ -46,7 +46,8 @@ class PlacerConfig:
     Coarse stage: translations on a ``coarse_spacing`` grid over the frustum's support region (at
     most ``max_translations``), times the 4 room-axis yaws and ``n_between_yaws`` directions
     between neighbouring axes; each scored by how well its z-buffered projection (``n_fit_points``
-    furniture points) fits M's rectangle. Fine stage: ``refine_rounds`` rounds of a local grid
+    furniture points) fits M's rectangle, shrunk by the margin users leave when they draw it
+    (``mask_padding`` of the object's extent plus ``mask_padding_px`` pixels per side). Fine stage: ``refine_rounds`` rounds of a local grid
     (``refine_step`` x ``refine_n``, yaws ``refine_yaw_step`` x ``refine_n_yaw``) around the
     ``n_refine`` best. A ceiling object under an unseen ceiling also samples its top height from
     ``min_ceiling_height`` to ``max_ceiling_height`` above the floor (``ceiling_step``). The ``n_checked`` best (plus the refined) get the full checks; the ranking
@@ -65,6 +66,8 @@ class PlacerConfig:
     refine_yaw_step: float = np.radians(4.0)
     refine_n_yaw: int = 1
     n_checked: int = 96
+    mask_padding: float = 0.05
+    mask_padding_px: float = 1.0
     min_ceiling_height: float = 2.2
     max_ceiling_height: float = 3.6
     ceiling_step: float = 0.1
@@ -91,6 +94,19 @@ def fit_points(furn: FurnitureGeometry, n: int, rng: np.random.Generator) -> np.
     rest = np.setdiff1d(np.arange(len(P)), hv)
     extra = rng.choice(rest, min(n - len(hv), len(rest)), replace=False)
     return P[np.concatenate([hv, np.sort(extra)])]
+
+
+def expected_object_rect(mask_rect, padding: float, padding_px: float, camera) -> np.ndarray:
+    """Where the object's visible rectangle is expected inside M's rectangle (u0, v0, u1, v1): users
+    draw M with a slight margin, so each side is moved in by ``padding`` times the object's extent
+    plus ``padding_px`` pixels; sides on the image border stay (an open mask is cut by the border)."""
+    u0, v0, u1, v1 = (float(x) for x in mask_rect)
+    W, H = camera.width, camera.height
+    du = ((u1 - u0) - 2 * padding_px) * padding / (1 + 2 * padding) + padding_px
+    dv = ((v1 - v0) - 2 * padding_px) * padding / (1 + 2 * padding) + padding_px
+    r = np.array([u0 + (du if u0 > 0 else 0), v0 + (dv if v0 > 0 else 0),
+                  u1 - (du if u1 < W - 1 else 0), v1 - (dv if v1 < H - 1 else 0)])
+    return np.round(r).astype(np.int64)
 
 
 def support_heights(geom: SceneGeometry, furn: FurnitureGeometry, xy: np.ndarray) -> np.ndarray:
@@ -262,8 +278,7 @@ class Placer:
         t1 = time.perf_counter()
         pts = fit_points(furn, cfg.n_fit_points, rng)
         T, Y, free_z = self._coarse_poses(geom, furn, rng, fallbacks)
-        u0, v0, u1, v1 = scene.mask_rect
-        mrect = np.array([u0, v0, u1, v1])
+        mrect = expected_object_rect(scene.mask_rect, cfg.mask_padding, cfg.mask_padding_px, scene.camera)
         eps = cfg.geometry.zbuffer_eps
         iou, _ = projection_fit(geom, pts, T, Y, mrect, eps)
         tm["coarse"] = time.perf_counter() - t1

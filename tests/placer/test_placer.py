@@ -1,0 +1,79 @@
+"""The placer on analytic box rooms: floor support, inside M, not through a wall, back to the wall."""
+import numpy as np
+import pytest
+
+from gopi_geo import furniture
+from gopi_geo.bench.boxroom import Box, BoxRoom, box_mesh, look_at
+from gopi_geo.errors import GopiInputError
+from gopi_geo.placer import Placer
+from gopi_geo.types import Pose, SceneObservation, wrap_angle
+
+SIZE = (0.5, 1.0, 0.8)  # depth, width, height of the target cabinet
+
+
+def _case(target_pose_room, boxes=(), size=SIZE, eye=(-2.0, -0.5, 1.5), look=(2.0, 0.5, 0.3), pad=2):
+    """Render the room with the target, mask its bounding rectangle, then remove it from the scene."""
+    room = BoxRoom((6.0, 5.0, 2.7), 0.6, (3.0, -1.0), 0.4, tuple(boxes) + (Box(target_pose_room, size),))
+    w = room.world_from_room
+    cam = look_at(w.transform(eye), w.transform(look), 160, 120, 80.0)
+    depth, label, rgb = room.render(cam)
+    rows, cols = np.nonzero(label == 10 + len(boxes))
+    mask = np.zeros(depth.shape, bool)
+    mask[max(rows.min() - pad, 0):rows.max() + pad + 1, max(cols.min() - pad, 0):cols.max() + pad + 1] = True
+    empty = BoxRoom(room.size, room.yaw, room.offset, room.floor_z, tuple(boxes))
+    d2, _, rgb2 = empty.render(cam)  # what the camera sees outside M is the same; inside M is unknown anyway
+    return room, SceneObservation(rgb2, d2, mask, cam), room.to_world(target_pose_room)
+
+
+@pytest.fixture(scope="module")
+def backed_case():
+    # against the +x wall (inner face at x = 3.0), facing -x into the room
+    return _case(Pose([3.0 - SIZE[0] / 2, 0.6, 0.0], np.pi))
+
+
+@pytest.fixture(scope="module")
+def cabinet():
+    return furniture.from_mesh(box_mesh(SIZE), "cabinet", "floor", voxel_size=0.02)
+
+
+def test_places_box_on_floor_inside_mask_back_to_wall(backed_case, cabinet):
+    room, scene, ref = backed_case
+    p = Placer().place(scene, cabinet, k=3, seed=0)
+    assert p.feasible
+    assert p.pose.t[2] == pytest.approx(room.floor_z, abs=0.01)  # bottom on the floor
+    assert np.linalg.norm(p.pose.t[:2] - ref.t[:2]) < 0.12
+    assert abs(np.degrees(wrap_angle(p.pose.yaw - ref.yaw))) < 6.0  # faces away from the wall it backs onto
+    assert p.checks["wall"]["pass"] and p.checks["wall"]["penetration_p95_m"] <= 0.05
+    assert p.checks["frustum"]["overflow_ratio"] <= 0.1
+    assert 1 <= len(p.alternatives) <= 3
+    for a in p.alternatives:  # alternatives are distinct
+        assert np.linalg.norm(a.pose.t[:2] - p.pose.t[:2]) >= 0.3 or abs(wrap_angle(a.pose.yaw - p.pose.yaw)) >= np.radians(30)
+    assert set(p.timing_s) >= {"scene_analysis", "coarse", "refine", "checks", "rank", "total"}
+
+
+def test_same_seed_same_pose(backed_case, cabinet):
+    _, scene, _ = backed_case
+    a = Placer().place(scene, cabinet, seed=3)
+    b = Placer().place(scene, cabinet, seed=3)
+    np.testing.assert_array_equal(a.pose.t, b.pose.t)
+    assert a.pose.yaw == b.pose.yaw and a.score == b.score
+
+
+def test_impossible_request_is_not_feasible():
+    # a 0.35 m gap between two tall cabinets against the wall, masked: a 1.2 m wide wardrobe cannot go there
+    boxes = (Box(Pose([2.7, 0.0, 0.0], np.pi), (0.6, 0.6, 2.2)), Box(Pose([2.7, 0.95, 0.0], np.pi), (0.6, 0.6, 2.2)))
+    room, scene, _ = _case(Pose([2.85, 0.475, 0.0], np.pi), boxes, size=(0.3, 0.3, 2.0), pad=1)
+    wardrobe = furniture.from_mesh(box_mesh((0.6, 1.2, 2.0)), "wardrobe", "floor", voxel_size=0.03)
+    p = Placer().place(scene, wardrobe, seed=0)
+    assert p.feasible is False
+    failed = [name for name, c in p.checks.items() if not c["pass"]]
+    assert failed  # the report says why
+    assert p.to_json()["feasible"] is False
+
+
+def test_bad_arguments_raise(backed_case, cabinet):
+    _, scene, _ = backed_case
+    with pytest.raises(GopiInputError, match="k: must be >= 1"):
+        Placer().place(scene, cabinet, k=0)
+    with pytest.raises(GopiInputError, match="furniture: expected a FurniturePrior"):
+        Placer().place(scene, "chair")
