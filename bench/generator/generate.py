@@ -24,6 +24,7 @@ from .render import Renderer
 from .rooms import ROOM_TYPES, Room, room_mesh, sample_room
 
 SPLITS = ("train", "val", "test")
+ANCHORS = {"bedroom": {"bed"}, "living_room": {"sofa"}, "dining_room": {"dining_table", "round_table"}, "study": {"desk"}}
 
 
 @dataclass(frozen=True)
@@ -273,7 +274,8 @@ def generate_scene(seed: int, split: str, scene: int, n_views: int, cfg: Generat
     made is regenerated (attempt + 1), deterministically."""
     for attempt in range(max_attempts):
         W = build_scene(seed, split, scene, attempt, cfg)
-        if not W.layout.items:
+        cats = {it.category for it in W.layout.items}
+        if len(W.layout.items) < 3 or not cats & ANCHORS[W.room_type]:  # a room without its main furniture
             continue
         out, used = [], set()
         for v in range(n_views):

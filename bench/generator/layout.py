@@ -218,7 +218,7 @@ def _dining_group(L: Layout, rng, round_table: bool | None = None):
 
 def _bed_group(L: Layout, rng):
     g = L.new_group()
-    bed = L.against_wall("bed", fm.build("bed", rng), g)
+    bed = L.against_wall("bed", fm.build("bed", rng), g, tries=80)
     if bed is None:
         return None
     n = int(rng.choice([0, 1, 2, 2, 2]))
@@ -248,7 +248,7 @@ def _wall_hit(L: Layout, x, y, yaw):
 
 def _sofa_group(L: Layout, rng):
     g = L.new_group()
-    sofa = L.against_wall("sofa", fm.build("sofa", rng), g) if rng.random() < 0.85 else None
+    sofa = L.against_wall("sofa", fm.build("sofa", rng), g, tries=60) if rng.random() < 0.85 else None
     if sofa is None:
         cx, cy, _ = _room_center(L)
         for _ in range(15):
@@ -285,7 +285,7 @@ def _sofa_group(L: Layout, rng):
 
 def _desk_group(L: Layout, rng):
     g = L.new_group()
-    desk = L.against_wall("desk", fm.build("desk", rng), g)
+    desk = L.against_wall("desk", fm.build("desk", rng), g, tries=60)
     if desk is None:
         return None
     cat = "office_chair" if rng.random() < 0.6 else "chair"
