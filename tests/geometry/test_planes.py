@@ -80,3 +80,28 @@ def test_fallbacks_when_floor_or_ceiling_unseen():
     assert g.support.floor_source == "lowest_points"
     lowest = sc.camera.backproject_depth(sc.depth, sc.valid)[0][:, 2].min()
     assert lowest <= float(g.support.floor_z(np.zeros(2))) < lowest + 0.05
+
+
+def test_horizontal_planes_peaks_not_walls():
+    from gopi_geo.geometry.planes import horizontal_planes
+    rng = np.random.default_rng(0)
+    floor = np.full(800, 0.35) + rng.normal(0, 0.005, 800)
+    table = np.full(300, 1.10) + rng.normal(0, 0.005, 300)
+    wall = rng.uniform(0.35, 2.5, 2000)  # a vertical surface: no peak
+    planes = horizontal_planes(np.r_[floor, table, wall], 0.03, 150)
+    hs = [h for h, _ in planes]
+    assert len(hs) == 2
+    assert hs[0] == pytest.approx(0.35, abs=0.005) and hs[1] == pytest.approx(1.10, abs=0.01)
+    assert horizontal_planes(wall, 0.03, 100) == []
+
+
+def test_floor_of_a_tilt_free_fit_far_from_origin():
+    # far from the world origin a tilted plane's height error grows with |xy|: the fit must be exact
+    rng = np.random.default_rng(1)
+    xy = rng.uniform([-40, 20], [-36, 24], (3000, 2))
+    P = np.c_[xy, np.full(3000, -1.629) + rng.normal(0, 0.004, 3000)]
+    wall = np.c_[np.full(1500, -36.0), rng.uniform(20, 24, 1500), rng.uniform(-1.6, 0.9, 1500)]
+    sp = fit_support_planes(np.r_[P, wall], np.array([-38.0, 22.0, 0.1]), rng)
+    assert sp.floor_source == "ransac"
+    np.testing.assert_allclose(sp.floor[:3], [0, 0, 1])
+    assert float(sp.floor_z(np.array([-40.0, 24.0]))) == pytest.approx(-1.629, abs=0.003)
