@@ -135,13 +135,28 @@ def top_distinct(order: np.ndarray, t: np.ndarray, yaw: np.ndarray, k: int, min_
     """Greedy non-maximum suppression: up to k indices from ``order`` (best first) whose poses differ
     from every kept one by >= min_dist metres in xy or >= min_yaw radians in yaw."""
     keep: list = []
+    kt = np.zeros((0, 2))
+    ky = np.zeros(0)
     for i in order:
-        if all(np.linalg.norm(t[i, :2] - t[j, :2]) >= min_dist or abs(wrap_angle(yaw[i] - yaw[j])) >= min_yaw
-               for j in keep):
-            keep.append(int(i))
-            if len(keep) >= k:
-                break
+        if len(keep):
+            near = np.hypot(*(kt - t[i, :2]).T) < min_dist
+            if np.any(near & (np.abs(wrap_angle(ky - yaw[i])) < min_yaw)):
+                continue
+        keep.append(int(i))
+        kt = np.vstack([kt, t[i, :2]])
+        ky = np.append(ky, yaw[i])
+        if len(keep) >= k:
+            break
     return keep
+
+
+def dedupe(order: np.ndarray, t: np.ndarray, yaw: np.ndarray, k: int, cell: float, yaw_cell: float) -> np.ndarray:
+    """Up to k indices from ``order`` (best first), at most one per (cell x cell m, yaw_cell rad) bin:
+    a vectorised, grid-based version of ``top_distinct`` for large candidate sets."""
+    key = np.stack([np.floor(t[order, 0] / cell), np.floor(t[order, 1] / cell),
+                    np.floor(wrap_angle(yaw[order]) / yaw_cell)], 1).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    return order[np.sort(first)[:k]]
 
 
 def candidate_descriptors(geom: SceneGeometry, furn: FurnitureGeometry, prior: FurniturePrior, t, yaw, checks,
@@ -311,7 +326,7 @@ class Placer:
 
         t1 = time.perf_counter()
         order = np.argsort(-iou, kind="stable")
-        pick = top_distinct(order, T, Y, cfg.n_checked, 0.02, np.radians(2))
+        pick = dedupe(order, T, Y, cfg.n_checked, 0.02, np.radians(2))
         T, Y, iou = T[pick], wrap_angle(Y[pick]), iou[pick]
         checks = check_all(geom, furn, T, Y, cfg.geometry)
         if free_z:  # the ceiling was not seen: its height came from the projection fit, unverifiable
