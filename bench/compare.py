@@ -201,29 +201,28 @@ def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = Compar
             bar.update()
     else:
         ctx = mp.get_context("fork")
-        hard = cfg.timeout_s * 2 + 120.0  # outer limit for a worker stuck outside Python
+        # the per-case timeout is enforced inside the worker (SIGALRM); this outer deadline only catches a
+        # worker stuck in native code that never returns to the interpreter
+        deadline = time.monotonic() + (cfg.timeout_s * 2 + 120.0) * math.ceil(len(tasks) / cfg.workers)
+        by_task = {}
         with ctx.Pool(cfg.workers, maxtasksperchild=1) as pool:
-            pending = [(t, pool.apply_async(_task, (t,)), None) for t in tasks]
-            started = time.monotonic()
-            by_task = {}
+            pending = [(t, pool.apply_async(_task, (t,))) for t in tasks]
             while pending:
-                still = []
-                for t, ar, _ in pending:
-                    if ar.ready():
+                ready = [ar.ready() for _, ar in pending]
+                still = [p for p, r in zip(pending, ready) if not r]
+                for (t, ar), r in zip(pending, ready):
+                    if r:
                         by_task[(t[0], t[2])] = ar.get()
                         bar.update()
-                    else:
-                        still.append((t, ar, None))
-                if len(still) == len(pending):
-                    time.sleep(0.02)
-                # a task that is still unfinished long after everything else could have run: give up on it
-                if still and time.monotonic() - started > hard * math.ceil(len(tasks) / cfg.workers):
-                    for t, _, _ in still:
+                if still and time.monotonic() > deadline:
+                    for t, _ in still:
                         by_task[(t[0], t[2])] = {"method": t[0], "case": t[2], "status": "timeout", "measured": None,
                                                  "error": "worker did not return", "latency_s": None, "load_s": None}
                         bar.update()
                     pool.terminate()
                     still = []
+                if len(still) == len(pending):
+                    time.sleep(0.02)
                 pending = still
         records = [by_task[(t[0], t[2])] for t in tasks]
     bar.close()

@@ -88,20 +88,16 @@ def available_methods() -> list[str]:
 
 
 # ----------------------------------------------------------------------------- the trivial baseline
-def _support_heights(scene: SceneObservation, lo_pct: float = 2.0, hi_pct: float = 98.0) -> tuple[float, float]:
-    """Robust floor and ceiling heights (world z, metres): low / high percentiles of the z of the scene
-    points back-projected outside M.
+def _support_heights(scene: SceneObservation, xy: np.ndarray, seed: int) -> tuple[float, float]:
+    """Floor and ceiling heights (world z, metres) at world ``xy`` (2,), from the scene points outside M
+    (``gopi_geo.geometry.planes.fit_support_planes`` on a fixed-stride subsample of <= 20,000 points)."""
+    from .geometry.planes import fit_support_planes
 
-    A private, minimal helper of the trivial baseline on purpose. gopi_geo.geometry.planes has a RANSAC
-    floor/ceiling fit, but on the generated benchmark (commit b300011) it returns planes tilted by up to
-    its 10 deg limit, whose height far from the world origin is off by up to ~1 m; a baseline should not
-    inherit that (and should stay trivial). Revisit when the fit is level.
-    """
     pts, _, _ = scene.camera.backproject_depth(scene.depth, ~scene.mask)
     if len(pts) == 0:
         raise GopiInputError("scene.depth", "no valid depth outside the mask")
-    z = pts[:, 2]
-    return float(np.percentile(z, lo_pct)), float(np.percentile(z, hi_pct))
+    planes = fit_support_planes(pts[:: max(1, len(pts) // 20_000)], scene.camera.center, np.random.default_rng(seed))
+    return float(planes.floor_z(xy)), float(planes.ceiling_z(xy))
 
 
 def trivial(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0) -> Placement:
@@ -110,9 +106,9 @@ def trivial(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0) -
 
     The frustum centre is the point on the ray through the centre of M's bounding rectangle at the median
     valid scene depth of a band of pixels around M (how far the frustum reaches); its z is replaced by the
-    floor height (floor objects) or the ceiling height minus the furniture height (ceiling objects), both
-    low / high percentiles of the scene points' z (``_support_heights``). The yaw turns the front (+x)
-    toward the camera centre in xy. Deterministic; ``seed`` is unused.
+    floor height there (floor objects) or the ceiling height minus the furniture height (ceiling objects),
+    from the geometry module's floor/ceiling fit (``_support_heights``). The yaw turns the front (+x)
+    toward the camera centre in xy. Deterministic for a given seed (the fit's RANSAC).
     """
     u0, v0, u1, v1 = scene.mask_rect
     H, W = scene.depth.shape
@@ -125,7 +121,7 @@ def trivial(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0) -
         depths = scene.depth[scene.depth > 0]
     d = float(np.median(depths)) if len(depths) else 3.0
     c = scene.camera.backproject(np.array([(u0 + u1) / 2.0, (v0 + v1) / 2.0]), np.array(d))
-    floor_z, ceil_z = _support_heights(scene)
+    floor_z, ceil_z = _support_heights(scene, c[:2], seed)
     z = ceil_z - furniture.height if furniture.support == "ceiling" else floor_z
     to_cam = scene.camera.center[:2] - c[:2]
     yaw = math.atan2(to_cam[1], to_cam[0])
