@@ -40,7 +40,8 @@ def data(tmp_path_factory):
 
 def test_registry(monkeypatch):
     monkeypatch.setattr(methods, "_REGISTERED", {})
-    assert "trivial" in methods.available_methods()
+    assert {"trivial", "geo", "geo+scorer"} <= set(methods.available_methods())
+    assert methods.BUILTIN["geo"] == "gopi_geo.placer.methods:geo"  # listed, imported only when asked for
     assert methods.get_method("trivial") is methods.trivial
     methods.register("mine")(_crash)
     assert methods.get_method("mine") is _crash and "mine" in methods.available_methods()
