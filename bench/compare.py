@@ -22,6 +22,7 @@ import multiprocessing as mp
 import os
 import resource
 import signal
+import threading
 import time
 import traceback
 from dataclasses import asdict, dataclass, field
@@ -137,15 +138,18 @@ def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dic
             rec["latency_s"] = time.perf_counter() - t0
         else:
             fn = get_method(method)
-            old = signal.signal(signal.SIGALRM, _alarm)
-            signal.setitimer(signal.ITIMER_REAL, cfg.timeout_s)
+            timed = threading.current_thread() is threading.main_thread()  # signals need the main thread
+            if timed:
+                old = signal.signal(signal.SIGALRM, _alarm)
+                signal.setitimer(signal.ITIMER_REAL, cfg.timeout_s)
             try:
                 t0 = time.perf_counter()
                 placement = fn(case.scene, case.furniture, cfg.seed)
                 rec["latency_s"] = time.perf_counter() - t0
             finally:
-                signal.setitimer(signal.ITIMER_REAL, 0)
-                signal.signal(signal.SIGALRM, old)
+                if timed:
+                    signal.setitimer(signal.ITIMER_REAL, 0)
+                    signal.signal(signal.SIGALRM, old)
             if not isinstance(placement, Placement):
                 raise TypeError(f"method returned {type(placement).__name__}, not a Placement")
     except _Timeout:
