@@ -142,7 +142,7 @@ def _sample_camera(W: SceneWorld, k: int, rng, cfg, free) -> Camera | None:
         yaw = np.arctan2(d[1], d[0]) + rng.normal(0, 0.22)
         pitch = np.clip(np.arctan2(-d[2], np.hypot(d[0], d[1])) + rng.normal(0, 0.05), *np.radians(cfg.pitch_deg))
         hfov = np.radians(rng.uniform(*cfg.hfov_deg))
-        fx = (cfg.width / 2) / np.tan(hfov / 2) * (cfg.width / cfg.height) / (4 / 3) ** 1 if cfg.width / cfg.height < 4 / 3 else (cfg.width / 2) / np.tan(hfov / 2)
+        fx = (cfg.width / 2) / np.tan(hfov / 2)
         center = room.R @ np.r_[xy, h] + room.t
         return _look_camera(center, room.yaw + yaw, pitch, fx, cfg)
     return None

@@ -194,3 +194,17 @@ def test_sensor_noise_is_seeded_and_realistic():
     assert 0 < np.median(err) < 0.02
     dropped = (c0.scene.depth > 0) & (c1.scene.depth == 0)
     assert 0.005 < dropped.mean() < 0.2
+
+
+def test_committed_tiny_split_is_reproduced_byte_for_byte(tmp_path):
+    """The tiny split was made with --workers 2; one process must give the same bytes. If the generator
+    changes on purpose, regenerate it with the command in docs/benchmark.md."""
+    m = json.loads((TINY / "manifest.json").read_text())
+    cfg = GeneratorConfig(width=m["config"]["width"], height=m["config"]["height"], object_resolution=m["config"]["object_resolution"])
+    scene = m["scenes"]["val"][-1]
+    first = int(scene["cases"][0].split("_")[-1])
+    write_scene(str(tmp_path), m["seed"], "val", int(scene["scene_id"].split("_")[-1]), first, len(scene["cases"]), cfg)
+    for name in scene["cases"]:
+        files = [str(f) for f in _tree_files(TINY / name)]
+        _, mismatch, errors = filecmp.cmpfiles(TINY / name, tmp_path / name, files, shallow=False)
+        assert mismatch == [] and errors == [], (name, mismatch, errors)
