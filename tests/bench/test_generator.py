@@ -86,6 +86,14 @@ def test_layouts_have_no_interpenetration():
                 fb, zb0, zb1, cb = boxes[b]
                 if za0 < zb1 and zb0 < za1:
                     assert fa.distance(fb) >= GAP - 1e-6, (i, ca, cb)
+        for o in room.openings:  # walking clearance: nothing stands in front of a door
+            if o.kind != "door":
+                continue
+            p0, p1, nin = room.walls()[o.wall]
+            d = (p1 - p0) / np.linalg.norm(p1 - p0)
+            a, b = p0 + d * o.s0, p0 + d * o.s1
+            zone = Polygon([a, b, b + 0.8 * nin, a + 0.8 * nin])
+            assert not any(zone.intersects(it.footprint()) for it in L.items if it.z < 0.5), (i, "door blocked")
         n_items += len(L.items)
     assert n_items > 60 * 4
 
