@@ -5,6 +5,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 STAMP  := $(VENV)/.installed
 DEMO_OUT ?= runs/demo
+DEMO_METHOD ?= geo
 
 .PHONY: setup demo test clean-venv
 
@@ -25,7 +26,8 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: setup
-	$(VENV)/bin/gopi-geo inspect gopi_geo/data/example_case --out $(DEMO_OUT)/case.png
+	$(VENV)/bin/gopi-geo place gopi_geo/data/example_case --method $(DEMO_METHOD) --out $(DEMO_OUT)/placement.json --viz --glb
+	@echo "wrote $(DEMO_OUT)/placement.json, placement.png (picture) and placement.glb (3D)"
 
 test: setup
 	$(PY) -m pytest tests

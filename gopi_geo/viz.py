@@ -96,7 +96,8 @@ def plot_placement(scene, furniture, placement, path, candidates=None, scores=No
     ax = axs[1]
     P, _, _ = cam.backproject_depth(scene.depth, scene.valid)
     P = P[:: max(1, len(P) // 20000)]
-    ax.scatter(P[:, 0], P[:, 1], c=P[:, 2], cmap="Greys", s=0.3, alpha=0.5)
+    z = P[:, 2]
+    ax.scatter(P[:, 0], P[:, 1], c=z, cmap="Greys", vmin=z.min() - 0.5 * np.ptp(z), vmax=z.max(), s=0.3, alpha=0.5)
     if candidates is not None:
         g = candidates.geom
         for w in g.walls:
@@ -124,7 +125,8 @@ def plot_placement(scene, furniture, placement, path, candidates=None, scores=No
     ax.set_aspect("equal")
     ax.set_xlabel("world x (m)")
     ax.set_ylabel("world y (m)")
-    ax.set_title("top view: observed points, walls (red), frustum (orange), alternatives (blue)")
+    ax.set_title("top view: observed points (darker = higher), walls (red), frustum (orange),\nalternatives (blue)",
+                 fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     path = Path(path)
