@@ -24,6 +24,8 @@ from .candidates import axis_yaws, grid_in_polygon, local_grid, support_region
 
 # furniture that normally stands with its back to a wall (the heuristic's back-to-wall term)
 WALL_CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "sofa", "tv_stand", "bookshelf", "cabinet")
+# seats that face a table or desk (the heuristic's faces-furniture term)
+SEAT_CATEGORIES = ("chair", "office_chair")
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,7 @@ class HeuristicWeights:
     faces_camera: float = 0.25
     axis: float = 0.3
     ahead_free: float = 0.2
+    faces_furniture: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -190,12 +193,14 @@ def heuristic_score(desc: dict, category: str, weights: HeuristicWeights = Heuri
     fit * IoU(visible rectangle, M) + feasible * [all checks pass] - per_failed_check * #failed
     + back_to_wall * exp(-max(back gap, 0) / 0.15) (wall-type categories only)
     + faces_camera * max(cos(front, to camera), 0) + axis * cos(4 (yaw - room yaw)) + ahead_free * share
-    of free floor in front."""
+    of free floor in front (seats: faces_furniture * share of occupied floor in front, a table or desk)."""
     w = weights
     s = w.fit * desc["fit_iou"] + w.feasible * (desc["n_failed"] == 0) - w.per_failed_check * desc["n_failed"]
     if category in wall_categories:
         s = s + w.back_to_wall * np.exp(-np.maximum(desc["wall_back"], 0.0) / 0.15)
     s = s + w.faces_camera * np.maximum(desc["faces_camera"], 0.0) + w.axis * desc["axis_align"]
+    if category in SEAT_CATEGORIES:
+        return s + w.faces_furniture * desc["ahead_blocked"]
     return s + w.ahead_free * desc["ahead_free"]
 
 
@@ -261,16 +266,19 @@ class Placer:
             z_lo = float(geom.support.floor_z(cam_xy)[0])
             slabs = [(z_lo, z_lo + h)]
         yaws = axis_yaws(geom.room_yaw, cfg.n_between_yaws)
+        # the object stands in front of what is seen around M, but may be anywhere nearer than that
+        # (a pendant hangs well in front of the walls around it): search from near_min to z_far
+        fr = replace(geom.frustum, z_near=min(geom.frustum.z_near, cfg.geometry.frustum.near_min))
         T = []
         for z_lo, z_hi in slabs:
-            region = support_region(geom.frustum, z_lo, z_hi, buffer=radius)
+            region = support_region(fr, z_lo, z_hi, buffer=radius)
             if region.is_empty:
                 continue
             xy = grid_in_polygon(region, cfg.coarse_spacing, max(cfg.max_translations // len(slabs), 16), rng)
             z = np.full(len(xy), z_hi - furn.bounds[1, 2]) if free_z else support_heights(geom, furn, xy)
             T.append(np.c_[xy, z])
         if not T:  # the frustum misses the support slab: search under its whole footprint
-            region = support_region(geom.frustum, -np.inf, np.inf, buffer=radius)
+            region = support_region(fr, -np.inf, np.inf, buffer=radius)
             xy = grid_in_polygon(region, cfg.coarse_spacing, cfg.max_translations, rng)
             z0 = slabs[len(slabs) // 2][1] - furn.bounds[1, 2] if free_z else None
             T.append(np.c_[xy, np.full(len(xy), z0) if free_z else support_heights(geom, furn, xy)])
