@@ -52,8 +52,9 @@ class PlacerConfig:
     furniture points) fits M's rectangle, shrunk by the margin users leave when they draw it
     (``mask_padding`` of the object's extent plus ``mask_padding_px`` pixels per side). Fine stage: ``refine_rounds`` rounds of a local grid
     (``refine_step`` x ``refine_n``, yaws ``refine_yaw_step`` x ``refine_n_yaw``) around the
-    ``n_refine`` best. A ceiling object under an unseen ceiling also samples its top height from
-    ``min_ceiling_height`` to ``max_ceiling_height`` above the floor (``ceiling_step``). The ``n_checked`` best (plus the refined) get the full checks; the ranking
+    ``n_refine`` best of every coarse yaw direction. A ceiling object under an unseen ceiling also samples its top height from
+    ``min_ceiling_height`` to ``max_ceiling_height`` above the floor (``ceiling_step``). The
+    ``n_checked`` best (an equal share per coarse yaw direction) get the full checks; the ranking
     picks the result and ``k`` distinct alternatives (``alt_min_dist`` apart or ``alt_min_yaw``).
     """
 
@@ -62,7 +63,7 @@ class PlacerConfig:
     max_translations: int = 300
     n_between_yaws: int = 1
     n_fit_points: int = 160
-    n_refine: int = 10
+    n_refine: int = 2
     refine_rounds: int = 2
     refine_step: float = 0.04
     refine_n: int = 2
@@ -151,6 +152,12 @@ def top_distinct(order: np.ndarray, t: np.ndarray, yaw: np.ndarray, k: int, min_
         if len(keep) >= k:
             break
     return keep
+
+
+def yaw_bins(yaw: np.ndarray, room_yaw: float, n_between: int) -> np.ndarray:
+    """Index (N,) of the nearest coarse yaw direction (``axis_yaws``) of each yaw."""
+    k = 4 * (n_between + 1)
+    return np.round(wrap_angle(np.asarray(yaw) - room_yaw) / (2 * np.pi / k)).astype(np.int64) % k
 
 
 def dedupe(order: np.ndarray, t: np.ndarray, yaw: np.ndarray, k: int, cell: float, yaw_cell: float) -> np.ndarray:
@@ -310,7 +317,11 @@ class Placer:
         t1 = time.perf_counter()
         allT, allY, allI = [T], [Y], [iou]
         order = np.argsort(-iou, kind="stable")
-        seeds = top_distinct(order, T, Y, cfg.n_refine, cfg.coarse_spacing * 1.5, np.radians(20))
+        # the projection barely tells front from back (a box fits M equally well either way), so keep
+        # the best of every coarse yaw direction: the ranking decides between them
+        ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
+        seeds = np.concatenate([top_distinct(order[ybin[order] == b], T, Y, cfg.n_refine, cfg.coarse_spacing * 1.5,
+                                             np.radians(20)) for b in np.unique(ybin)]).astype(np.int64)
         st, sy, siou = T[seeds], Y[seeds], iou[seeds]
         step = cfg.refine_step
         for _ in range(cfg.refine_rounds):
@@ -334,7 +345,10 @@ class Placer:
 
         t1 = time.perf_counter()
         order = np.argsort(-iou, kind="stable")
-        pick = dedupe(order, T, Y, cfg.n_checked, 0.02, np.radians(2))
+        ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
+        n_dir = 4 * (cfg.n_between_yaws + 1)
+        pick = np.concatenate([dedupe(order[ybin[order] == b], T, Y, -(-cfg.n_checked // n_dir), 0.02, np.radians(2))
+                               for b in np.unique(ybin)])
         T, Y, iou = T[pick], wrap_angle(Y[pick]), iou[pick]
         checks = check_all(geom, furn, T, Y, cfg.geometry)
         if free_z:  # the ceiling was not seen: its height came from the projection fit, unverifiable
