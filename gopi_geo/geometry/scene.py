@@ -27,7 +27,8 @@ from .walls import BEVMap, Wall, bev_map, detect_walls, room_yaw, wall_penetrati
 class GeometryConfig:
     """Every tolerance of the geometric core, metres / degrees / counts (defaults in one place).
 
-    Scene: voxel_size (P_s grid, the paper's 1 cm; None keeps every pixel), n_analysis (random valid
+    Scene: voxel_size (P_s grid, the paper's 1 cm; None keeps every pixel), pixel_stride (analyse every
+    k-th pixel in each direction, None = about 320 columns whatever the resolution), n_analysis (random valid
     pixels used for plane / wall / axis fitting), normal_step (pixels), plane_threshold (RANSAC inlier
     distance), max_tilt_deg (horizontal / vertical plane tolerance), structure_tol (a point this close
     to the floor, ceiling or a wall, or beyond them, is structure, not an obstacle), collision_res
@@ -39,6 +40,7 @@ class GeometryConfig:
     """
 
     voxel_size: float | None = 0.01
+    pixel_stride: int | None = 1
     n_analysis: int = 6000
     normal_step: int = 3
     plane_threshold: float = 0.03
@@ -116,6 +118,16 @@ def structure_masks(points: np.ndarray, support: SupportPlanes, walls: list[Wall
     return floor, ceil, wall
 
 
+def pixel_stride(stride: int | None, width: int) -> int:
+    """The pixel stride of the scene analysis: ``stride``, or for None one that keeps about 320
+    sampled columns whatever the resolution (2 at 640x480, 6 at 1920x1080)."""
+    if stride is None:
+        return max(1, int(round(width / 320)))
+    if int(stride) < 1:
+        raise GopiInputError("pixel_stride", f"must be >= 1 or None, got {stride!r}")
+    return int(stride)
+
+
 def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConfig()) -> SceneGeometry:
     """Analyse one masked RGB-D scene (see SceneGeometry). Deterministic for a given config.seed."""
     if not isinstance(scene, SceneObservation):
@@ -126,7 +138,13 @@ def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConf
     rng = np.random.default_rng(cfg.seed)
     cam = scene.camera
     depth = scene.depth
-    P, rows, cols = backproject_valid(depth, cam)
+    stride = pixel_stride(cfg.pixel_stride, cam.width)
+    if stride > 1:
+        sub = np.zeros(depth.shape, bool)
+        sub[stride // 2::stride, stride // 2::stride] = True
+        P, rows, cols = backproject_valid(depth, cam, sub)
+    else:
+        P, rows, cols = backproject_valid(depth, cam)
     C = scene.rgb[rows, cols]
     tm["backproject"] = time.perf_counter() - t0
     t1 = time.perf_counter()
@@ -155,6 +173,12 @@ def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConf
     struct = f_m | c_m | w_m
     structure = np.zeros(depth.shape, bool)
     structure[rows, cols] = struct
+    if stride > 1:  # every pixel takes the label of the sampled pixel of its stride x stride block
+        blocks = structure[stride // 2::stride, stride // 2::stride]
+        full = np.repeat(np.repeat(blocks, stride, 0), stride, 1)[: depth.shape[0], : depth.shape[1]]
+        structure = np.zeros(depth.shape, bool)
+        structure[: full.shape[0], : full.shape[1]] = full
+        structure &= depth > 0
     obstacle = ~struct
     tm["structure"] = time.perf_counter() - t1
     t1 = time.perf_counter()

@@ -46,6 +46,9 @@ class HeuristicWeights:
 class PlacerConfig:
     """Configuration of the Placer (all lengths metres, angles radians).
 
+    geometry: the scene analysis' configuration; the placer analyses about 320 pixel columns
+    whatever the resolution (``pixel_stride=None``) and keeps the scene points on a 2 cm grid.
+
     Coarse stage: translations on a ``coarse_spacing`` grid over the frustum's support region (at
     most ``max_translations``), times the 4 room-axis yaws and ``n_between_yaws`` directions
     between neighbouring axes; each scored by how well its z-buffered projection (``n_fit_points``
@@ -58,7 +61,7 @@ class PlacerConfig:
     picks the result and ``k`` distinct alternatives (``alt_min_dist`` apart or ``alt_min_yaw``).
     """
 
-    geometry: GeometryConfig = field(default_factory=GeometryConfig)
+    geometry: GeometryConfig = field(default_factory=lambda: GeometryConfig(pixel_stride=None, voxel_size=0.02))
     coarse_spacing: float = 0.12
     max_translations: int = 300
     n_between_yaws: int = 1
