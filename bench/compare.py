@@ -7,9 +7,10 @@ scores the reference pose itself. A method that raises or times out on a case sc
 (every metric fails) and is counted in the report.
 
 Timing: ``latency_s`` is the method call only; ``load_s`` is reading the case (folder -> Case), reported
-separately. Memory: ``peak_rss_mb`` is the worker's peak resident set size (``getrusage``; a fresh
-forked worker per case, so it includes the interpreter and the imports) and ``rss_delta_mb`` its growth
-over the RSS measured just before loading the case.
+separately. Memory: ``peak_rss_mb`` is the worker's peak resident set size so far (``getrusage``; it includes the
+interpreter, the imports and the loaded models; workers are forked and, by default, live for the whole
+run, like one `gopi-geo place` process) and ``rss_delta_mb`` its growth over the RSS measured just
+before loading the case.
 
 Outputs in ``out/``: ``placements/``, ``results.json`` (config, one record per (method, case), summary),
 ``table.md`` and the plots (``gopi_geo.bench.plots``).
@@ -42,12 +43,15 @@ GT = "gt"
 class CompareConfig:
     """workers: parallel worker processes (0 = run in this process, no isolation); timeout_s: per-case
     limit on the method call; seed: passed to every method call; limit: at most this many cases (None =
-    all); metric: how measurements are made."""
+    all); metric: how measurements are made; tasks_per_worker: cases a worker process runs before it is
+    replaced (None = it lives for the whole run, so a method's models load once per worker, as in
+    `gopi-geo place`; 1 = a fresh process per case)."""
 
     workers: int = 2
     timeout_s: float = 120.0
     seed: int = 0
     limit: int | None = None
+    tasks_per_worker: int | None = None
     metric: M.MetricConfig = field(default_factory=M.MetricConfig)
 
 
@@ -209,7 +213,7 @@ def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = Compar
         # worker stuck in native code that never returns to the interpreter
         deadline = time.monotonic() + (cfg.timeout_s * 2 + 120.0) * math.ceil(len(tasks) / cfg.workers)
         by_task = {}
-        with ctx.Pool(cfg.workers, maxtasksperchild=1) as pool:
+        with ctx.Pool(cfg.workers, maxtasksperchild=cfg.tasks_per_worker) as pool:
             pending = [(t, pool.apply_async(_task, (t,))) for t in tasks]
             while pending:
                 ready = [ar.ready() for _, ar in pending]

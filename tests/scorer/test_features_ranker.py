@@ -1,0 +1,92 @@
+"""Scorer features on a placer CandidateSet, the shipped ranker, and training on the tiny split."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gopi_geo import furniture
+from gopi_geo.bench.boxroom import Box, BoxRoom, box_mesh, look_at
+from gopi_geo.placer import Placer
+from gopi_geo.placer.placer import CandidateSet, candidate_descriptors, expected_object_rect, projection_fit
+from gopi_geo.geometry.checks import check_all
+from gopi_geo.scorer.features import DESCRIPTORS, FeatureConfig, candidate_features, feature_names, pose_distance
+from gopi_geo.scorer.model import CandidateScorer
+from gopi_geo.types import Pose, SceneObservation
+
+TINY = Path(__file__).parents[1] / "data" / "tiny"
+SIZE = (0.5, 1.0, 0.8)
+
+
+@pytest.fixture(scope="module")
+def backed():
+    """A cabinet against the +x wall of a rotated box room, masked; the scene rendered without it."""
+    target = Pose([3.0 - SIZE[0] / 2, 0.6, 0.0], np.pi)
+    room = BoxRoom((6.0, 5.0, 2.7), 0.6, (3.0, -1.0), 0.4, (Box(target, SIZE),))
+    cam = look_at(room.world_from_room.transform([-2.0, -0.5, 1.5]), room.world_from_room.transform([2.0, 0.5, 0.3]),
+                  160, 120, 80.0)
+    depth, label, _ = room.render(cam)
+    rows, cols = np.nonzero(label == 10)
+    mask = np.zeros(depth.shape, bool)
+    mask[rows.min() - 2:rows.max() + 3, cols.min() - 2:cols.max() + 3] = True
+    d2, _, rgb = BoxRoom(room.size, room.yaw, room.offset, room.floor_z).render(cam)
+    scene = SceneObservation(rgb, d2, mask, cam)
+    prior = furniture.from_mesh(box_mesh(SIZE), "cabinet", "floor", voxel_size=0.02)
+    return room, scene, prior, room.to_world(target)
+
+
+def _candidate_set(scene, prior, t, yaw):
+    """A CandidateSet of hand-made poses (N, 3), (N,), built like the placer builds its own."""
+    pl = Placer()
+    cs = pl.candidates(scene, prior, 0)  # the analysed scene and furniture
+    mr = expected_object_rect(scene.mask_rect, pl.config.mask_padding, pl.config.mask_padding_px, scene.camera)
+    iou, _ = projection_fit(cs.geom, cs.furn.points, t, yaw, mr, pl.config.geometry.zbuffer_eps)
+    checks = check_all(cs.geom, cs.furn, t, yaw, pl.config.geometry)
+    desc = candidate_descriptors(cs.geom, cs.furn, prior, t, yaw, checks, iou)
+    return CandidateSet(t, yaw, checks, desc, cs.geom, cs.furn, prior, len(t), [])
+
+
+def test_features_shapes_and_frame(backed):
+    room, scene, prior, ref = backed
+    cs = _candidate_set(scene, prior, np.array([ref.t, ref.t]), np.array([ref.yaw, ref.yaw + np.pi]))
+    X, P = candidate_features(cs, FeatureConfig(k=32))
+    assert X.shape == (2, len(feature_names())) and P.shape == (2, 32, 4)
+    names = feature_names()
+    assert X[0, names.index("cat_cabinet")] == 1.0
+    assert X[0, names.index("height_above_floor")] == pytest.approx(0.0, abs=1e-6)
+    # the back wall is right behind the reference pose, and in front of the flipped one
+    assert X[0, names.index("wall_back")] == pytest.approx(0.0, abs=0.02)
+    assert X[1, names.index("wall_front")] == pytest.approx(0.0, abs=0.02)
+    # context points are in the candidate frame: flipping the yaw mirrors x and y
+    np.testing.assert_allclose(P[1, :, :2], -P[0, :, :2], atol=1e-5)
+    assert set(DESCRIPTORS) <= set(cs.desc)
+
+
+def test_pose_distance_symmetry():
+    t = np.array([[0.3, 0.4, 0.0], [0.0, 0.0, 0.0]])
+    d = pose_distance(t, np.array([0.0, np.pi]), np.zeros(3), 0.0, symmetry=1, yaw_weight=0.3)
+    np.testing.assert_allclose(d, [0.5, 0.3 * np.pi])
+    assert pose_distance(t, np.array([0.0, np.pi]), np.zeros(3), 0.0, symmetry=2)[1] == pytest.approx(0.0)
+    assert pose_distance(t, np.array([0.0, 2.0]), np.zeros(3), 0.0, symmetry=0)[1] == 0.0
+
+
+def test_shipped_ranker_prefers_the_obvious_pose(backed):
+    from gopi_geo.scorer.ranker import load_default_ranker
+
+    room, scene, prior, ref = backed
+    into_room = ref.t + 1.2 * np.r_[ref.front[:2], 0.0]
+    t = np.array([ref.t, ref.t + [0, 0, 0.3], ref.t, into_room])  # right, floating, facing the wall, off M
+    yaw = np.array([ref.yaw, ref.yaw, ref.yaw + np.pi, ref.yaw])
+    cs = _candidate_set(scene, prior, t, yaw)
+    s = load_default_ranker().score_candidates(cs)
+    assert np.argmax(s) == 0, s
+
+
+def test_training_on_the_tiny_split_reduces_the_loss():
+    from gopi_geo.scorer.train import collect
+
+    cases = sorted((TINY / "train").iterdir())[:4]
+    data = collect(cases, seed=0, features=FeatureConfig(k=16), workers=1, progress=False)
+    assert len(np.unique(data.groups)) == 4 and len(data.X) == len(data.dist) == len(data.P)
+    m0 = CandidateScorer(hidden=32, epochs=1, seed=0).fit(data.X, data.P, data.groups, data.dist)
+    m1 = CandidateScorer(hidden=32, epochs=25, patience=25, seed=0).fit(data.X, data.P, data.groups, data.dist)
+    assert m1.loss(data.X, data.P, data.groups, data.dist) < m0.loss(data.X, data.P, data.groups, data.dist)
