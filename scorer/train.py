@@ -21,7 +21,9 @@ from .model import CandidateScorer, GBRanker, mean_top1_distance, top1_hit_rate
 @dataclass
 class CandidateData:
     """Candidates of many cases: X (N, D), P (N, K, 4), groups (N,), dist (N,), heur (N,) the
-    heuristic score, feasible (N,) bool, cases (G,) case keys."""
+    heuristic score, feasible (N,) bool, cases (G,) case keys; optionally the candidates' errors
+    against the reference: e_t (N,) metres, e_yaw and e_yaw_sym (N,) degrees (plain and modulo the
+    category's symmetry)."""
 
     X: np.ndarray
     P: np.ndarray
@@ -30,20 +32,21 @@ class CandidateData:
     heur: np.ndarray
     feasible: np.ndarray
     cases: list
+    e_t: np.ndarray | None = None
+    e_yaw: np.ndarray | None = None
+    e_yaw_sym: np.ndarray | None = None
+
+    _ARRAYS = ("X", "P", "groups", "dist", "heur", "feasible", "e_t", "e_yaw", "e_yaw_sym")
 
     def save(self, path) -> None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, X=self.X, P=self.P, groups=self.groups, dist=self.dist, heur=self.heur,
-                            feasible=self.feasible, cases=np.array(self.cases))
+        arrays = {k: getattr(self, k) for k in self._ARRAYS if getattr(self, k) is not None}
+        np.savez_compressed(path, cases=np.array(self.cases), **arrays)
 
     @classmethod
     def load(cls, path) -> "CandidateData":
         z = np.load(path)
-        return cls(z["X"], z["P"], z["groups"], z["dist"], z["heur"], z["feasible"], list(z["cases"]))
-
-    def subset(self, mask: np.ndarray) -> "CandidateData":
-        return CandidateData(self.X[mask], self.P[mask], self.groups[mask], self.dist[mask], self.heur[mask],
-                             self.feasible[mask], self.cases)
+        return cls(**{k: (z[k] if k in z else None) for k in cls._ARRAYS}, cases=list(z["cases"]))
 
 
 def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureConfig()):
@@ -52,12 +55,17 @@ def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureCo
     from gopi_geo.io import load_case, load_reference
     from gopi_geo.placer.placer import Placer, heuristic_score
 
+    from gopi_geo.bench.metrics import yaw_error
+
     case, ref = load_case(case_dir), load_reference(case_dir)
     cs = Placer().candidates(case.scene, case.furniture, seed)
     X, P = candidate_features(cs, features)
-    dist = pose_distance(cs.t, cs.yaw, ref.pose.t, ref.pose.yaw, symmetry_order(case.furniture.category))
+    sym = symmetry_order(case.furniture.category)
+    dist = pose_distance(cs.t, cs.yaw, ref.pose.t, ref.pose.yaw, sym)
     heur = heuristic_score(cs.desc, case.furniture.category)
-    return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.desc["n_failed"] == 0
+    errors = (np.linalg.norm(cs.t - ref.pose.t, axis=1), np.degrees(yaw_error(cs.yaw, ref.pose.yaw, 1)),
+              np.degrees(yaw_error(cs.yaw, ref.pose.yaw, sym)))
+    return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.desc["n_failed"] == 0, errors
 
 
 def _job(args):
@@ -82,18 +90,19 @@ def collect(case_dirs, seed: int = 0, features: FeatureConfig = FeatureConfig(),
             results = list(tqdm(it, total=len(jobs), desc="candidates", disable=not progress))
     else:
         results = [_job(j) for j in tqdm(jobs, desc="candidates", disable=not progress)]
-    Xs, Ps, G, Ds, Hs, Fs, cases = [], [], [], [], [], [], []
+    Xs, Ps, G, Ds, Hs, Fs, Es, cases = [], [], [], [], [], [], [], []
     for key, r in results:
         if isinstance(r, Exception):
             continue
-        X, P, dist, heur, feas = r
+        X, P, dist, heur, feas, err = r
         G.append(np.full(len(X), len(cases)))
         cases.append(key)
-        Xs.append(X), Ps.append(P), Ds.append(dist), Hs.append(heur), Fs.append(feas)
+        Xs.append(X), Ps.append(P), Ds.append(dist), Hs.append(heur), Fs.append(feas), Es.append(err)
     if not cases:
         raise GopiInputError("data", "no usable case to collect candidates from")
+    e_t, e_y, e_ys = (np.concatenate([e[i] for e in Es]).astype(np.float32) for i in range(3))
     return CandidateData(np.concatenate(Xs), np.concatenate(Ps), np.concatenate(G), np.concatenate(Ds),
-                         np.concatenate(Hs), np.concatenate(Fs), cases)
+                         np.concatenate(Hs), np.concatenate(Fs), cases, e_t, e_y, e_ys)
 
 
 def selection_metrics(scores: np.ndarray, data: CandidateData) -> dict:
@@ -105,7 +114,12 @@ def selection_metrics(scores: np.ndarray, data: CandidateData) -> dict:
         i = np.flatnonzero(data.groups == g)
         picks.append(data.dist[i[np.argmax(key[i])]])
     picks = np.array(picks)
-    return {"mean_pick_dist": float(picks.mean()), "pick_within_0.3": float((picks <= 0.3).mean()),
+    out = {}
+    if data.e_t is not None:  # the paper's TransAcc@0.3 m / YawAcc@10 deg of the picks, and ours
+        sel = np.array([np.flatnonzero(data.groups == g)[np.argmax(key[data.groups == g])] for g in np.unique(data.groups)])
+        out = {"trans@0.3": float((data.e_t[sel] <= 0.3).mean()), "yaw@10": float((data.e_yaw[sel] <= 10).mean()),
+               "yaw_sym@10": float((data.e_yaw_sym[sel] <= 10).mean()), "pick_feasible": float(data.feasible[sel].mean())}
+    return out | {"mean_pick_dist": float(picks.mean()), "pick_within_0.3": float((picks <= 0.3).mean()),
             "top1_hit": top1_hit_rate(key, data.dist, data.groups),
             "oracle_within_0.3": float(np.mean([data.dist[data.groups == g].min() <= 0.3 for g in np.unique(data.groups)]))}
 

@@ -1,0 +1,86 @@
+"""Ablation of the scorer's descriptor groups, on cached candidate sets.
+
+Trains the neural scorer once per dropped group (the group's columns zeroed in train, val and test;
+"context" zeroes the local point sets), early-stopping on val, and reports the selection on the
+test candidates: TransAcc@0.3 m, YawAcc@10 deg (plain and symmetry-aware) and the feasible share of
+the picks, next to the heuristic (geo) and the full model. Candidate caches are written by
+`gopi-geo train scorer` (train, val) and by `--collect` here (test).
+
+    python -m gopi_geo.bench.ablate_scorer --data data/f3d --cache runs/scorer --out reports/ablation
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def _drop(data, group: str):
+    from gopi_geo.scorer.features import DESCRIPTOR_GROUPS, feature_names
+    from gopi_geo.scorer.train import CandidateData
+
+    names = feature_names()
+    X, P = data.X.copy(), data.P
+    if group in DESCRIPTOR_GROUPS:
+        X[:, [names.index(c) for c in DESCRIPTOR_GROUPS[group]]] = 0.0
+    elif group == "category":
+        X[:, [i for i, c in enumerate(names) if c.startswith("cat_")]] = 0.0
+    elif group == "size":
+        X[:, [names.index(c) for c in ("size_x", "size_y", "size_z", "height_above_floor")]] = 0.0
+    elif group == "context":
+        P = np.zeros_like(P)
+    return CandidateData(X, P, data.groups, data.dist, data.heur, data.feasible, data.cases, data.e_t, data.e_yaw,
+                         data.e_yaw_sym)
+
+
+def main(argv=None):
+    from gopi_geo.bench.compare import list_cases
+    from gopi_geo.scorer.features import DESCRIPTOR_GROUPS, feature_names
+    from gopi_geo.scorer.model import CandidateScorer
+    from gopi_geo.scorer.train import CandidateData, collect, selection_metrics
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--cache", default="runs/scorer")
+    ap.add_argument("--split", default="test")
+    ap.add_argument("--out", default="reports/ablation")
+    ap.add_argument("--epochs", type=int, default=25)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    cache = Path(args.cache)
+    train = CandidateData.load(cache / "candidates_train.npz")
+    val = CandidateData.load(cache / "candidates_val.npz")
+    tpath = cache / f"candidates_{Path(args.data).name}_{args.split}.npz"
+    if tpath.is_file():
+        test = CandidateData.load(tpath)
+    else:
+        test = collect(list_cases(args.data, args.split), 0, workers=args.workers)
+        test.save(tpath)
+    rows = {"geo (heuristic)": selection_metrics(test.heur, test)}
+    for group in ("none",) + tuple(DESCRIPTOR_GROUPS) + ("category", "size", "context"):
+        tr, va, te = (_drop(d, group) for d in (train, val, test))
+        m = CandidateScorer(epochs=args.epochs, seed=0, feature_names=feature_names()).fit(
+            tr.X, tr.P, tr.groups, tr.dist, va.X, va.P, va.groups, va.dist, progress=False)
+        name = "full scorer" if group == "none" else f"without {group}"
+        rows[name] = selection_metrics(m.score(te.X, te.P), te)
+        print(name, {k: round(v, 3) for k, v in rows[name].items()}, flush=True)
+    ok = (test.e_t <= 0.3) & (test.e_yaw <= 10)
+    oracle = float(np.mean([ok[test.groups == g].any() for g in np.unique(test.groups)]))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "ablation.json").write_text(json.dumps({"rows": rows, "oracle_trans_yaw": oracle,
+                                                   "n_test_cases": len(test.cases)}, indent=2))
+    lines = [f"Scorer ablation on {args.data}/{args.split} ({len(test.cases)} cases; selection among the placer's "
+             f"checked candidates; an oracle pick reaches Trans@0.3 and Yaw@10 together on {100 * oracle:.1f}%)", "",
+             "| ranking | Trans@0.3m | Yaw@10° | YawSym@10° | pick feasible |", "|---|---|---|---|---|"]
+    for name, r in rows.items():
+        lines.append(f"| {name} | {100 * r['trans@0.3']:.1f} | {100 * r['yaw@10']:.1f} | {100 * r['yaw_sym@10']:.1f} | "
+                     f"{100 * r['pick_feasible']:.1f} |")
+    (out / "ablation.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
