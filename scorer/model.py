@@ -41,30 +41,52 @@ def _check(X, P, groups, dist=None):
     return X, P, groups, dist
 
 
+def _segments(groups: np.ndarray):
+    """(order, starts, counts): ``order`` sorts the candidates by group; group k's candidates are
+    order[starts[k]:starts[k] + counts[k]]."""
+    order = np.argsort(groups, kind="stable")
+    _, starts, counts = np.unique(groups[order], return_index=True, return_counts=True)
+    return order, starts, counts
+
+
+def _segment_max(x: np.ndarray, groups: np.ndarray):
+    """Per-candidate group maximum (N,) and per-group argmax index (G,) of x (N,), vectorised."""
+    order, starts, counts = _segments(groups)
+    xs = x[order]
+    mx = np.maximum.reduceat(xs, starts)
+    seg = np.repeat(np.arange(len(starts)), counts)
+    # first position in each segment holding its maximum
+    hit = np.flatnonzero(xs >= mx[seg])
+    first = hit[np.unique(seg[hit], return_index=True)[1]]
+    out = np.empty(len(x))
+    out[order] = mx[seg]
+    return out, order[first]
+
+
 def target_distribution(dist: np.ndarray, groups: np.ndarray, temperature: float) -> np.ndarray:
     """Per-case softmax of -dist / temperature: (N,) probabilities summing to 1 within each group."""
-    out = np.empty(len(dist), np.float64)
-    for g in np.unique(groups):
-        i = groups == g
-        z = -dist[i] / temperature
-        e = np.exp(z - z.max())
-        out[i] = e / e.sum()
-    return out
+    z = -np.asarray(dist, np.float64) / temperature
+    mx, _ = _segment_max(z, groups)
+    e = np.exp(z - mx)
+    _, inv = np.unique(groups, return_inverse=True)
+    return e / np.bincount(inv, weights=e)[inv]
 
 
 def top1_hit_rate(scores, dist, groups, tol: float = 1e-6) -> float:
     """Fraction of cases whose top-scored candidate is (one of) the nearest to the reference."""
-    hits = []
-    for g in np.unique(groups):
-        i = np.flatnonzero(groups == g)
-        hits.append(dist[i[np.argmax(scores[i])]] <= dist[i].min() + tol)
-    return float(np.mean(hits)) if hits else float("nan")
+    if len(scores) == 0:
+        return float("nan")
+    _, pick = _segment_max(np.asarray(scores, np.float64), groups)
+    dmin, _ = _segment_max(-np.asarray(dist, np.float64), groups)
+    return float(np.mean(dist[pick] <= -dmin[pick] + tol))
 
 
 def mean_top1_distance(scores, dist, groups) -> float:
     """Mean over cases of the label distance of the top-scored candidate (lower is better)."""
-    v = [dist[i[np.argmax(scores[i])]] for g in np.unique(groups) for i in [np.flatnonzero(groups == g)]]
-    return float(np.mean(v)) if v else float("nan")
+    if len(scores) == 0:
+        return float("nan")
+    _, pick = _segment_max(np.asarray(scores, np.float64), groups)
+    return float(np.mean(np.asarray(dist)[pick]))
 
 
 # ----------------------------------------------------------------------------- neural scorer
@@ -150,16 +172,16 @@ class CandidateScorer:
     def _epoch_loss(self, X, P, groups, dist, train: bool, rng, opt=None):
         import torch
 
-        uniq = np.unique(groups)
+        srt, starts, counts = _segments(groups)
+        uniq = np.arange(len(starts))
         if train:
             uniq = rng.permutation(uniq)
-        order = {g: np.flatnonzero(groups == g) for g in uniq}
         tgt_all = target_distribution(dist, groups, self.temperature).astype(np.float32)
         total, n = 0.0, 0
         for b in range(0, len(uniq), self.groups_per_batch):
             gb = uniq[b:b + self.groups_per_batch]
-            idx = np.concatenate([order[g] for g in gb])
-            seg = torch.from_numpy(np.concatenate([np.full(len(order[g]), k) for k, g in enumerate(gb)]))
+            idx = np.concatenate([srt[starts[g]:starts[g] + counts[g]] for g in gb])
+            seg = torch.from_numpy(np.repeat(np.arange(len(gb)), counts[gb]))
             x, p = self._tensors(X[idx], None if P is None else P[idx])
             tgt = torch.from_numpy(tgt_all[idx])
             with torch.set_grad_enabled(train):

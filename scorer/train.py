@@ -107,21 +107,21 @@ def collect(case_dirs, seed: int = 0, features: FeatureConfig = FeatureConfig(),
 
 def selection_metrics(scores: np.ndarray, data: CandidateData) -> dict:
     """How good the selection of ``scores`` is on ``data``, as the placer selects (feasible first):
-    mean label distance of the pick, and the share of cases whose pick is within 0.3 m."""
+    the paper-style TransAcc@0.3 m / YawAcc@10 deg of the picks (when the errors are known), the
+    mean label distance of the pick, and the share of cases whose pick is within 0.3."""
+    from .model import _segment_max
+
     key = np.where(data.feasible, scores + 1e6, scores)
-    picks = []
-    for g in np.unique(data.groups):
-        i = np.flatnonzero(data.groups == g)
-        picks.append(data.dist[i[np.argmax(key[i])]])
-    picks = np.array(picks)
+    _, sel = _segment_max(key, data.groups)
+    dmin, _ = _segment_max(-data.dist.astype(np.float64), data.groups)
+    picks = data.dist[sel]
     out = {}
-    if data.e_t is not None:  # the paper's TransAcc@0.3 m / YawAcc@10 deg of the picks, and ours
-        sel = np.array([np.flatnonzero(data.groups == g)[np.argmax(key[data.groups == g])] for g in np.unique(data.groups)])
+    if data.e_t is not None:
         out = {"trans@0.3": float((data.e_t[sel] <= 0.3).mean()), "yaw@10": float((data.e_yaw[sel] <= 10).mean()),
                "yaw_sym@10": float((data.e_yaw_sym[sel] <= 10).mean()), "pick_feasible": float(data.feasible[sel].mean())}
     return out | {"mean_pick_dist": float(picks.mean()), "pick_within_0.3": float((picks <= 0.3).mean()),
-            "top1_hit": top1_hit_rate(key, data.dist, data.groups),
-            "oracle_within_0.3": float(np.mean([data.dist[data.groups == g].min() <= 0.3 for g in np.unique(data.groups)]))}
+                  "top1_hit": float(np.mean(picks <= -dmin[sel] + 1e-6)),
+                  "oracle_within_0.3": float(np.mean(-dmin[sel] <= 0.3))}
 
 
 def plot_history(history, path) -> Path:
