@@ -34,6 +34,7 @@ BUILTIN = {
     "trivial": "gopi_geo.methods:trivial",
     "geo": "gopi_geo.placer.methods:geo",
     "geo+scorer": "gopi_geo.placer.methods:geo_scorer",
+    "geo+gb": "gopi_geo.placer.methods:geo_gb",
 }
 
 # the one piece of module-level mutable state the registry needs: explicit registrations

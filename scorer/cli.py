@@ -24,7 +24,7 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, install):
 
     from gopi_geo.bench.compare import list_cases
 
-    from .ranker import DEFAULT_MODEL
+    from .ranker import DEFAULT_MODEL, GB_MODEL
     from .train import CandidateData, collect, fit_models
 
     out.mkdir(parents=True, exist_ok=True)
@@ -40,9 +40,10 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, install):
             sets[split].save(cache)
     rep = fit_models(sets["train"], sets["val"], out, epochs, seed)
     click.echo(json.dumps(rep, indent=2))
-    if install:
+    if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
         src = out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl")
         DEFAULT_MODEL.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(src, DEFAULT_MODEL)
-        shutil.copy(str(src) + ".json", str(DEFAULT_MODEL) + ".json")
-        click.echo(f"installed {src} as {DEFAULT_MODEL}")
+        for a, b in ((src, DEFAULT_MODEL), (out / "gb_ranker.pkl", GB_MODEL)):
+            shutil.copy(a, b)
+            shutil.copy(str(a) + ".json", str(b) + ".json")
+            click.echo(f"installed {a} as {b}")

@@ -18,6 +18,7 @@ from .model import CandidateScorer, GBRanker
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 DEFAULT_MODEL = WEIGHTS_DIR / "scorer.pt"
+GB_MODEL = WEIGHTS_DIR / "gb_ranker.pkl"
 
 
 class LearnedRanker:
@@ -67,7 +68,8 @@ class LearnedRanker:
         return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
 
 
-@lru_cache(maxsize=1)
-def load_default_ranker() -> LearnedRanker:
-    """The shipped ranker (``weights/scorer.pt``), loaded once per process."""
-    return LearnedRanker.load(DEFAULT_MODEL)
+@lru_cache(maxsize=2)
+def load_default_ranker(kind: str = "default") -> LearnedRanker:
+    """A shipped ranker, loaded once per process: "default" (``weights/scorer.pt``, the better of the
+    two on validation) or "gb" (``weights/gb_ranker.pkl``, the gradient-boosting baseline)."""
+    return LearnedRanker.load(GB_MODEL if kind == "gb" else DEFAULT_MODEL)
