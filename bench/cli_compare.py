@@ -31,3 +31,15 @@ def compare_cmd(data, split, methods, out, workers, timeout_s, seed, limit, no_p
                    f"Frus {r['frustum']:.1f}  Trans {r['trans']:.1f}  Yaw {r['yaw']:.1f}  "
                    f"({s['error']} errors, {s['timeout']} timeouts of {s['n']})")
     click.echo(f"wrote {Path(out) / 'table.md'}")
+
+
+@click.command("merge")
+@click.argument("reports", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True))
+@click.option("--out", type=click.Path(path_type=Path), required=True, help="Report folder to write.")
+@click.option("--no-plots", is_flag=True, help="Skip the PNG curves.")
+def merge_cmd(reports, out, no_plots):
+    """Merge REPORTS (compare runs of other methods on the same split) into one table and plots."""
+    from .compare import merge
+
+    res = merge(reports, out, plots=not no_plots)
+    click.echo(f"merged {', '.join(res['methods'])} -> {Path(out) / 'table.md'}")

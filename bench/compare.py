@@ -343,6 +343,32 @@ def compare(data, split: str, methods, out, cfg: CompareConfig = CompareConfig()
     return results
 
 
+def merge(reports, out, plots: bool = True) -> dict:
+    """Combine the results.json of several ``compare`` runs on the same split (different methods)
+    into one report in ``out`` (results.json, table.md, plots); placements stay where they are."""
+    reports = [Path(r) for r in reports]
+    parts = [json.loads((r / "results.json").read_text()) for r in reports]
+    if len({(p["data"], p["split"], p["n_cases"]) for p in parts}) != 1:
+        raise GopiInputError("reports", "they were run on different data, splits or case counts")
+    records = [rec for p in parts for rec in p["records"]]
+    methods = [m for p in parts for m in p["methods"]]
+    if len(set(methods)) != len(methods):
+        raise GopiInputError("reports", f"a method appears twice: {methods}")
+    summary = summarize(records)
+    res = dict(parts[0], methods=methods, merged_from=[str(r) for r in reports], summary=summary, records=records,
+               wall_s=sum(p["wall_s"] for p in parts))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(res, indent=1, default=_json_default))
+    (out / "table.md").write_text(table_md(summary, title=f"{Path(res['data']).name} / {res['split']}: "
+                                                           f"{res['n_cases']} cases"))
+    if plots:
+        from .plots import plot_all
+
+        plot_all(records, out)
+    return res
+
+
 def _json_default(x):
     if isinstance(x, (np.floating, np.integer)):
         return x.item()

@@ -33,8 +33,9 @@ def bench():
     """The synthetic benchmark: generate, show, compare, performance."""
 
 
-from .bench.cli_compare import compare_cmd as _bench_compare  # noqa: E402
+from .bench.cli_compare import compare_cmd as _bench_compare, merge_cmd as _bench_merge  # noqa: E402
 bench.add_command(_bench_compare)
+bench.add_command(_bench_merge)
 
 
 from .bench.generator.cli import make_cmd as _bench_make, show_cmd as _bench_show  # noqa: E402

@@ -114,3 +114,20 @@ def test_success_curve():
 
     v = np.array([0.0, 0.1, 0.2, np.inf])
     assert np.allclose(success_curve(v, np.array([0.0, 0.1, 1.0])), [25, 50, 75])
+
+
+def test_merge_two_reports(tmp_path):
+    from gopi_geo.bench.compare import CompareConfig, compare, merge
+
+    from pathlib import Path
+
+    data = Path(__file__).parents[1] / "data" / "tiny"
+    cfg = CompareConfig(workers=0, limit=2)
+    compare(data, "test", ["gt"], tmp_path / "a", cfg, progress=False, plots=False)
+    compare(data, "test", ["trivial"], tmp_path / "b", cfg, progress=False, plots=False)
+    res = merge([tmp_path / "a", tmp_path / "b"], tmp_path / "ab", plots=False)
+    assert res["methods"] == ["gt", "trivial"] and len(res["records"]) == 4
+    assert res["summary"]["gt"]["rates"]["medium"]["overall"] == 100.0
+    assert "trivial" in (tmp_path / "ab" / "table.md").read_text()
+    with pytest.raises(GopiInputError, match="appears twice"):
+        merge([tmp_path / "a", tmp_path / "a"], tmp_path / "aa", plots=False)
