@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 STAMP  := $(VENV)/.installed
 DEMO_OUT ?= runs/demo
-DEMO_METHOD ?= geo
+DEMO_METHOD ?= geo+scorer
 
 .PHONY: setup demo test clean-venv
 
