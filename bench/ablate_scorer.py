@@ -6,7 +6,8 @@ test candidates: TransAcc@0.3 m, YawAcc@10 deg (plain and symmetry-aware) and th
 the picks, next to the heuristic (geo) and the full model. Candidate caches are written by
 `gopi-geo train scorer` (train, val) and by `--collect` here (test).
 
-    python -m gopi_geo.bench.ablate_scorer --data data/f3d --cache runs/scorer --out reports/ablation
+    python -m gopi_geo.bench.ablate_scorer --data data/f3d --cache runs/scorer --out reports/ablation \
+        [--limit 500 --n-train 1500 --epochs 8]
 """
 from __future__ import annotations
 
@@ -48,15 +49,22 @@ def main(argv=None):
     ap.add_argument("--out", default="reports/ablation")
     ap.add_argument("--epochs", type=int, default=25)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--limit", type=int, default=0, help="first N cases of the split (0 = all)")
+    ap.add_argument("--n-train", type=int, default=0, help="train cases to use (0 = all cached)")
     args = ap.parse_args(argv)
     cache = Path(args.cache)
     train = CandidateData.load(cache / "candidates_train.npz")
+    if args.n_train:
+        keep = train.groups < args.n_train
+        train = CandidateData(train.X[keep], train.P[keep], train.groups[keep], train.dist[keep], train.heur[keep],
+                              train.feasible[keep], train.cases[: args.n_train])
     val = CandidateData.load(cache / "candidates_val.npz")
-    tpath = cache / f"candidates_{Path(args.data).name}_{args.split}.npz"
+    tpath = cache / f"candidates_{Path(args.data).name}_{args.split}{args.limit or ''}.npz"
     if tpath.is_file():
         test = CandidateData.load(tpath)
     else:
-        test = collect(list_cases(args.data, args.split), 0, workers=args.workers)
+        cases = list_cases(args.data, args.split)
+        test = collect(cases[: args.limit] if args.limit else cases, 0, workers=args.workers)
         test.save(tpath)
     rows = {"geo (heuristic)": selection_metrics(test.heur, test)}
     for group in ("none",) + tuple(DESCRIPTOR_GROUPS) + ("category", "size", "context"):
@@ -72,7 +80,8 @@ def main(argv=None):
     out.mkdir(parents=True, exist_ok=True)
     (out / "ablation.json").write_text(json.dumps({"rows": rows, "oracle_trans_yaw": oracle,
                                                    "n_test_cases": len(test.cases)}, indent=2))
-    lines = [f"Scorer ablation on {args.data}/{args.split} ({len(test.cases)} cases; selection among the placer's "
+    lines = [f"Scorer ablation on {args.data}/{args.split} ({len(test.cases)} cases; models trained on "
+             f"{len(train.cases)} train cases, {args.epochs} epochs at most; selection among the placer's "
              f"checked candidates; an oracle pick reaches Trans@0.3 and Yaw@10 together on {100 * oracle:.1f}%)", "",
              "| ranking | Trans@0.3m | Yaw@10° | YawSym@10° | pick feasible |", "|---|---|---|---|---|"]
     for name, r in rows.items():
