@@ -41,7 +41,9 @@ def main(argv=None):
     cmd = ([] if not args.cores or not shutil.which("taskset") else ["taskset", "-c", args.cores])
     cmd += [exe, "place", *cases, "--method", args.method, "--out-dir", str(out)]
     t0 = time.perf_counter()
-    subprocess.run(cmd, env=env, check=False, stdout=subprocess.DEVNULL)
+    proc = subprocess.run(cmd, env=env, check=False, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if proc.returncode:
+        print(proc.stderr[-2000:], file=sys.stderr)
     wall = time.perf_counter() - t0
     peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
     recs = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
