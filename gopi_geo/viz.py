@@ -15,6 +15,18 @@ def _plt():
     return plt
 
 
+def _save(fig, path, dpi: int) -> Path:
+    """Lay out, write and close a figure; returns the path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def draw_mask_rect(ax, scene, color="yellow") -> None:
     """Outline the bounding rectangle of the scene's mask M on an image axis."""
     from matplotlib.patches import Rectangle
@@ -51,12 +63,7 @@ def plot_case(case, path, dpi: int = 100) -> Path:
         ax.set_aspect("equal")
     for ax in axs[:3]:
         ax.axis("off")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi)
 
 
 def _footprint(pose, bounds) -> np.ndarray:
@@ -128,9 +135,4 @@ def plot_placement(scene, furniture, placement, path, candidates=None, scores=No
     ax.set_title("top view: observed points (darker = higher), walls (red), frustum (orange),\nalternatives (blue)",
                  fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi)
