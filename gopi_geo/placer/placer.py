@@ -37,7 +37,7 @@ class HeuristicWeights:
     per_failed_check: float = 0.5
     back_to_wall: float = 0.6
     faces_camera: float = 0.25
-    axis: float = 0.3
+    axis: float = 1.0
     ahead_free: float = 0.2
     faces_furniture: float = 0.5
 
