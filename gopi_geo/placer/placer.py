@@ -23,9 +23,11 @@ from . import descriptors as D
 from .candidates import axis_yaws, grid_in_polygon, local_grid, support_region
 
 # furniture that normally stands with its back to a wall (the heuristic's back-to-wall term)
-WALL_CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "sofa", "tv_stand", "bookshelf", "cabinet")
-# seats that face a table or desk (the heuristic's faces-furniture term)
-SEAT_CATEGORIES = ("chair", "office_chair")
+WALL_CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "sofa", "tv_stand", "bookshelf", "cabinet",
+                   "armchair")
+# seats that face a table, desk or coffee table (the heuristic's faces-furniture term); an armchair is
+# both: back to a wall or facing the coffee table of a seating group
+SEAT_CATEGORIES = ("chair", "office_chair", "armchair")
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,8 @@ class PlacerConfig:
     ``min_ceiling_height`` to ``max_ceiling_height`` above the floor (``ceiling_step``). The
     ``n_checked`` best (an equal share per coarse yaw direction) get the full checks; the ranking
     picks the result and ``k`` distinct alternatives (``alt_min_dist`` apart or ``alt_min_yaw``).
+    ``weights``, ``wall_categories`` and ``seat_categories`` configure the ``geo`` heuristic ranking
+    (the categories that get its back-to-wall and faces-furniture terms).
     """
 
     geometry: GeometryConfig = field(default_factory=lambda: GeometryConfig(pixel_stride=None, voxel_size=0.02))
@@ -83,6 +87,7 @@ class PlacerConfig:
     alt_min_yaw: float = np.radians(30.0)
     weights: HeuristicWeights = field(default_factory=HeuristicWeights)
     wall_categories: tuple = WALL_CATEGORIES
+    seat_categories: tuple = SEAT_CATEGORIES
 
 
 def fit_points(furn: FurnitureGeometry, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -198,7 +203,7 @@ def candidate_descriptors(geom: SceneGeometry, furn: FurnitureGeometry, prior: F
 
 
 def heuristic_score(desc: dict, category: str, weights: HeuristicWeights = HeuristicWeights(),
-                    wall_categories=WALL_CATEGORIES) -> np.ndarray:
+                    wall_categories=WALL_CATEGORIES, seat_categories=SEAT_CATEGORIES) -> np.ndarray:
     """The ``geo`` ranking score (N,), higher is better:
     fit * IoU(visible rectangle, M) + feasible * [all checks pass] - per_failed_check * #failed
     + back_to_wall * exp(-max(back gap, 0) / 0.15) (wall-type categories only)
@@ -209,7 +214,7 @@ def heuristic_score(desc: dict, category: str, weights: HeuristicWeights = Heuri
     if category in wall_categories:
         s = s + w.back_to_wall * np.exp(-np.maximum(desc["wall_back"], 0.0) / 0.15)
     s = s + w.faces_camera * np.maximum(desc["faces_camera"], 0.0) + w.axis * desc["axis_align"]
-    if category in SEAT_CATEGORIES:
+    if category in seat_categories:
         return s + w.faces_furniture * desc["ahead_blocked"]
     return s + w.ahead_free * desc["ahead_free"]
 
@@ -367,7 +372,8 @@ class Placer:
     def rank(self, cs: CandidateSet) -> np.ndarray:
         """(N,) ranking scores, higher is better."""
         if self.ranker is None:
-            return heuristic_score(cs.desc, cs.prior.category, self.config.weights, self.config.wall_categories)
+            return heuristic_score(cs.desc, cs.prior.category, self.config.weights, self.config.wall_categories,
+                                   self.config.seat_categories)
         return np.asarray(self.ranker.score_candidates(cs), dtype=np.float64)
 
     def place(self, scene: SceneObservation, furniture: FurniturePrior, k: int | None = None, seed: int = 0) -> Placement:

@@ -77,3 +77,24 @@ def test_bad_arguments_raise(backed_case, cabinet):
         Placer().place(scene, cabinet, k=0)
     with pytest.raises(GopiInputError, match="furniture: expected a FurniturePrior"):
         Placer().place(scene, "chair")
+
+
+def _desc(**over):
+    d = {"fit_iou": 0.8, "n_failed": 0.0, "wall_back": 1.0, "faces_camera": 0.0, "axis_align": 1.0,
+         "ahead_blocked": 0.0, "ahead_free": 0.0}
+    d.update(over)
+    return {k: np.array([v], float) for k, v in d.items()}
+
+
+def test_heuristic_armchair_backs_onto_walls_and_faces_furniture():
+    from gopi_geo.placer import HeuristicWeights, heuristic_score
+
+    w = HeuristicWeights()
+    base = heuristic_score(_desc(), "armchair")[0]
+    backed = heuristic_score(_desc(wall_back=0.0), "armchair")[0]
+    facing = heuristic_score(_desc(ahead_blocked=1.0), "armchair")[0]
+    assert backed - base == pytest.approx(w.back_to_wall * (1.0 - np.exp(-1.0 / 0.15)))
+    assert facing - base == pytest.approx(w.faces_furniture)
+    # a free-standing category gets neither term, and a failed check costs more than the back-to-wall bonus
+    assert heuristic_score(_desc(wall_back=0.0), "floor_lamp")[0] == heuristic_score(_desc(), "floor_lamp")[0]
+    assert heuristic_score(_desc(wall_back=0.0, n_failed=1.0), "armchair")[0] < base
