@@ -51,8 +51,10 @@ def train():
     """Train the learned models (the candidate scorer)."""
 
 
+from .scorer.cli import train_blend_cmd as _train_blend  # noqa: E402
 from .scorer.cli import train_scorer_cmd as _train_scorer  # noqa: E402
 train.add_command(_train_scorer)
+train.add_command(_train_blend)
 
 
 @main.command()

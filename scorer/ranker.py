@@ -21,10 +21,19 @@ DEFAULT_MODEL = WEIGHTS_DIR / "scorer.pt"
 GB_MODEL = WEIGHTS_DIR / "gb_ranker.pkl"
 
 
+def standardise(s: np.ndarray) -> np.ndarray:
+    """(N,) scores shifted to zero mean and scaled to unit standard deviation (constant -> zeros)."""
+    s = np.asarray(s, dtype=np.float64)
+    sd = s.std()
+    return (s - s.mean()) / sd if sd > 1e-12 else np.zeros_like(s)
+
+
 class LearnedRanker:
     """A fitted CandidateScorer or GBRanker with the feature configuration it was trained with.
 
-    ``heuristic_blend`` adds that multiple of the placer's heuristic score (0 = the model alone)."""
+    ``heuristic_blend`` adds that multiple of the placer's heuristic score (0 = the model alone). Both
+    scores are standardised within the case first (zero mean, unit spread over its candidates), so
+    the blend weight means the same for any model and the model's ranking is unchanged at 0."""
 
     def __init__(self, model, features: FeatureConfig = FeatureConfig(), heuristic_blend: float = 0.0):
         self.model = model
@@ -38,7 +47,7 @@ class LearnedRanker:
         if self.heuristic_blend:
             from gopi_geo.placer.placer import heuristic_score
 
-            s = s + self.heuristic_blend * heuristic_score(cs.desc, cs.prior.category)
+            s = standardise(s) + self.heuristic_blend * standardise(heuristic_score(cs.desc, cs.prior.category))
         return s
 
     def save(self, path) -> None:

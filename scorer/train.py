@@ -124,6 +124,28 @@ def selection_metrics(scores: np.ndarray, data: CandidateData) -> dict:
                   "oracle_within_0.3": float(np.mean(-dmin[sel] <= 0.3))}
 
 
+BLENDS = (0.0, 0.25, 0.5, 1.0, 2.0)
+
+
+def group_standardise(s: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """(N,) scores standardised within each group (case): zero mean, unit standard deviation."""
+    s = np.asarray(s, dtype=np.float64)
+    n = np.bincount(groups).astype(np.float64)
+    mean = np.bincount(groups, s) / n
+    var = np.bincount(groups, (s - mean[groups]) ** 2) / n
+    sd = np.sqrt(var)
+    return np.where(sd[groups] > 1e-12, (s - mean[groups]) / np.maximum(sd[groups], 1e-12), 0.0)
+
+
+def choose_blend(model_scores: np.ndarray, data: CandidateData, blends=BLENDS) -> tuple[float, dict]:
+    """The heuristic blend (``LearnedRanker.heuristic_blend``) with the smallest mean distance of the
+    pick on ``data`` (validation), and the selection metrics of every blend tried."""
+    zm, zh = group_standardise(model_scores, data.groups), group_standardise(data.heur, data.groups)
+    table = {float(b): selection_metrics(zm + b * zh, data) for b in blends}
+    best = min(table, key=lambda b: (table[b]["mean_pick_dist"], b))
+    return best, table
+
+
 def plot_history(history, path) -> Path:
     """Training curve PNG: train / validation listwise loss and validation mean top-1 distance."""
     import matplotlib
@@ -152,8 +174,9 @@ def plot_history(history, path) -> Path:
 
 def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 40, seed: int = 0,
                features: FeatureConfig = FeatureConfig(), progress: bool = True) -> dict:
-    """Fit the neural scorer and the gradient-boosting ranker, evaluate both (and the heuristic) on
-    val, save them under out_dir with a training curve and report.json; returns the report."""
+    """Fit the neural scorer and the gradient-boosting ranker, choose each one's heuristic blend and
+    evaluate both (and the heuristic) on val, save them under out_dir with a training curve and
+    report.json; returns the report."""
     from .ranker import LearnedRanker
 
     out = Path(out_dir)
@@ -164,14 +187,18 @@ def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 
     t0 = time.perf_counter()
     nn = CandidateScorer(epochs=epochs, seed=seed, feature_names=names).fit(
         train.X, train.P, train.groups, train.dist, val.X, val.P, val.groups, val.dist, progress=progress)
-    report["nn"] = selection_metrics(nn.score(val.X, val.P), val) | {"fit_s": time.perf_counter() - t0,
-                                                                      "best_epoch": nn.history_.best_epoch}
-    LearnedRanker(nn, features).save(out / "scorer.pt")
+    fit_s = time.perf_counter() - t0
+    blend, blends = choose_blend(nn.score(val.X, val.P), val)
+    report["nn"] = blends[blend] | {"fit_s": fit_s, "best_epoch": nn.history_.best_epoch,
+                                    "heuristic_blend": blend, "blends": blends}
+    LearnedRanker(nn, features, blend).save(out / "scorer.pt")
     plot_history(nn.history_, out / "training_curve.png")
     t0 = time.perf_counter()
     gb = GBRanker(seed=seed, feature_names=names).fit(train.X, None, train.groups, train.dist)
-    report["gb"] = selection_metrics(gb.score(val.X), val) | {"fit_s": time.perf_counter() - t0}
-    LearnedRanker(gb, features).save(out / "gb_ranker.pkl")
+    fit_s = time.perf_counter() - t0
+    blend, blends = choose_blend(gb.score(val.X), val)
+    report["gb"] = blends[blend] | {"fit_s": fit_s, "heuristic_blend": blend, "blends": blends}
+    LearnedRanker(gb, features, blend).save(out / "gb_ranker.pkl")
     report["best"] = "nn" if report["nn"]["mean_pick_dist"] <= report["gb"]["mean_pick_dist"] else "gb"
     (out / "report.json").write_text(json.dumps(report, indent=2))
     return report

@@ -90,3 +90,21 @@ def test_training_on_the_tiny_split_reduces_the_loss():
     m0 = CandidateScorer(hidden=32, epochs=1, seed=0).fit(data.X, data.P, data.groups, data.dist)
     m1 = CandidateScorer(hidden=32, epochs=25, patience=25, seed=0).fit(data.X, data.P, data.groups, data.dist)
     assert m1.loss(data.X, data.P, data.groups, data.dist) < m0.loss(data.X, data.P, data.groups, data.dist)
+
+
+def test_train_blend_cli_reports_a_blend_per_shipped_ranker(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from gopi_geo.cli import main
+    from gopi_geo.scorer.train import BLENDS
+
+    before = {p: p.read_text() for p in (Path(__file__).parents[2] / "scorer" / "weights").glob("*.json")}
+    res = CliRunner().invoke(main, ["train", "blend", "--data", str(TINY), "--out", str(tmp_path), "--n-val", "2"])
+    assert res.exit_code == 0, res.output
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert set(rep) == {"default", "gb"}
+    for r in rep.values():
+        assert r["heuristic_blend"] in BLENDS and len(r["blends"]) == len(BLENDS)
+    assert {p: p.read_text() for p in before} == before  # without --install the shipped weights stay as they are

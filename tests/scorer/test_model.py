@@ -68,3 +68,49 @@ def test_unfitted_and_bad_shapes_raise():
         CandidateScorer().score(np.zeros((2, 3)))
     with pytest.raises(GopiInputError, match="X: expected shape"):
         CandidateScorer().fit(np.zeros(3), None, np.zeros(3), np.zeros(3))
+
+
+def test_group_standardise_per_case():
+    from gopi_geo.scorer.train import group_standardise
+
+    s = np.array([1.0, 3.0, 10.0, 10.0, 10.0, -2.0, 0.0, 2.0])
+    g = np.array([0, 0, 1, 1, 1, 2, 2, 2])
+    z = group_standardise(s, g)
+    np.testing.assert_allclose(z[:2], [-1.0, 1.0])
+    np.testing.assert_array_equal(z[2:5], 0.0)  # a constant case carries no preference
+    np.testing.assert_allclose(z[5:], [-np.sqrt(1.5), 0.0, np.sqrt(1.5)])
+
+
+def _blend_data(n_cases=40, n_cand=8, seed=0):
+    from gopi_geo.scorer.train import CandidateData
+
+    rng = np.random.default_rng(seed)
+    N = n_cases * n_cand
+    dist = rng.random(N).astype(np.float32)
+    groups = np.repeat(np.arange(n_cases), n_cand)
+    return CandidateData(np.zeros((N, 1), np.float32), np.zeros((N, 1, 3), np.float32), groups, dist,
+                         heur=-dist.astype(np.float32), feasible=np.ones(N, bool), cases=list(range(n_cases)),
+                         e_t=dist, e_yaw=np.zeros(N, np.float32), e_yaw_sym=np.zeros(N, np.float32))
+
+
+def test_choose_blend_follows_the_better_signal():
+    from gopi_geo.scorer.train import BLENDS, choose_blend
+
+    data = _blend_data()  # the heuristic is perfect (-distance)
+    noise = np.random.default_rng(1).normal(size=len(data.dist))
+    blend, table = choose_blend(noise, data)
+    assert blend == max(BLENDS) and set(table) == set(BLENDS)
+    assert table[blend]["top1_hit"] > table[0.0]["top1_hit"]
+    data.heur = data.dist.copy()  # now the heuristic is exactly wrong and the model exact
+    blend, _ = choose_blend(-data.dist, data)
+    assert blend == 0.0
+
+
+def test_ranker_blend_zero_keeps_the_model_ranking():
+    from gopi_geo.scorer.ranker import standardise
+
+    s = np.array([0.3, -1.0, 2.0, 0.5])
+    z = standardise(s)
+    assert z.mean() == pytest.approx(0.0) and z.std() == pytest.approx(1.0)
+    np.testing.assert_array_equal(np.argsort(z), np.argsort(s))
+    np.testing.assert_array_equal(standardise(np.full(3, 4.0)), 0.0)
