@@ -61,6 +61,9 @@ class PlacerConfig:
     ``min_ceiling_height`` to ``max_ceiling_height`` above the floor (``ceiling_step``). The
     ``n_checked`` best (an equal share per coarse yaw direction) get the full checks; the ranking
     picks the result and ``k`` distinct alternatives (``alt_min_dist`` apart or ``alt_min_yaw``).
+    Before the checks, candidate yaws within ``axis_snap`` of a room axis are set onto it (0 = off):
+    furniture stands mostly axis-aligned, and a few degrees off the axis is what pushes a corner of
+    a wall-backed sofa into the wall.
     ``weights``, ``wall_categories`` and ``seat_categories`` configure the ``geo`` heuristic ranking
     (the categories that get its back-to-wall and faces-furniture terms).
     """
@@ -77,6 +80,7 @@ class PlacerConfig:
     refine_yaw_step: float = np.radians(4.0)
     refine_n_yaw: int = 1
     n_checked: int = 96
+    axis_snap: float = np.radians(5.0)
     mask_padding: float = 0.05
     mask_padding_px: float = 1.0
     min_ceiling_height: float = 2.2
@@ -160,6 +164,12 @@ def top_distinct(order: np.ndarray, t: np.ndarray, yaw: np.ndarray, k: int, min_
         if len(keep) >= k:
             break
     return keep
+
+
+def snap_to_axes(yaw: np.ndarray, room_yaw: float, tol: float) -> np.ndarray:
+    """Yaws (N,) within ``tol`` radians of a room axis (room_yaw + k pi/2) set exactly to it."""
+    d = wrap_angle(4.0 * (np.asarray(yaw, float) - room_yaw)) / 4.0  # signed offset from the nearest axis
+    return np.where(np.abs(d) < tol, yaw - d, yaw)
 
 
 def yaw_bins(yaw: np.ndarray, room_yaw: float, n_between: int) -> np.ndarray:
@@ -352,6 +362,8 @@ class Placer:
         tm["refine"] = time.perf_counter() - t1
 
         t1 = time.perf_counter()
+        if cfg.axis_snap > 0:  # furniture a few degrees off the room axes stands on them
+            Y = snap_to_axes(Y, geom.room_yaw, cfg.axis_snap)
         order = np.argsort(-iou, kind="stable")
         ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
         n_dir = 4 * (cfg.n_between_yaws + 1)

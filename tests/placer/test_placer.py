@@ -98,3 +98,14 @@ def test_heuristic_armchair_backs_onto_walls_and_faces_furniture():
     # a free-standing category gets neither term, and a failed check costs more than the back-to-wall bonus
     assert heuristic_score(_desc(wall_back=0.0), "floor_lamp")[0] == heuristic_score(_desc(), "floor_lamp")[0]
     assert heuristic_score(_desc(wall_back=0.0, n_failed=1.0), "armchair")[0] < base
+
+
+def test_snap_to_axes_only_near_an_axis():
+    from gopi_geo.placer.placer import snap_to_axes
+
+    room = 0.3
+    yaw = room + np.radians([3.0, -4.0, 92.0, 180.0 + 4.9, 20.0, 45.0, -96.0])
+    got = snap_to_axes(yaw, room, np.radians(5.0))
+    want = room + np.radians([0.0, 0.0, 90.0, 180.0, 20.0, 45.0, -96.0])
+    np.testing.assert_allclose(got, want, atol=1e-12)
+    np.testing.assert_array_equal(yaw, room + np.radians([3.0, -4.0, 92.0, 184.9, 20.0, 45.0, -96.0]))  # not in place
