@@ -171,6 +171,8 @@ def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dic
         ref = load_reference(case_dir)
         rec["room_type"] = ref.extra.get("room_type")
         rec["open_mask"] = bool(ref.open_mask)
+        free = ref.extra.get("free_orientation")
+        rec["orientation"] = M.orientation_kind(case.furniture.category, None if free is None else bool(free))
         if placement is not None:
             rec["measured"] = M.measure(placement, case, ref, cfg.metric)
     except Exception as exc:
@@ -255,7 +257,8 @@ def _pct(vals, q):
 
 def summarize(records: list[dict], presets=tuple(M.PRESETS.values())) -> dict:
     """Per method: counts (n, ok, error, timeout), success rates in percent per preset, breakdowns
-    (medium preset) per category, per room type and open vs closed mask, latency and memory figures."""
+    (medium preset) per category, per room type, open vs closed mask and target orientation kind
+    (``metrics.orientation_kind``), latency and memory figures."""
     out = {}
     for m in dict.fromkeys(r["method"] for r in records):
         recs = [r for r in records if r["method"] == m]
@@ -267,12 +270,15 @@ def summarize(records: list[dict], presets=tuple(M.PRESETS.values())) -> dict:
              "peak_rss_mb": {"max": max([r.get("peak_rss_mb") or 0.0 for r in recs], default=None),
                              "median": _pct([r.get("peak_rss_mb") for r in recs], 50)},
              "rss_delta_mb": {"max": max([r.get("rss_delta_mb") or 0.0 for r in recs], default=None)}}
-        for key, name in (("category", "by_category"), ("room_type", "by_room_type"), ("open_mask", "by_mask")):
+        for key, name in (("category", "by_category"), ("room_type", "by_room_type"), ("open_mask", "by_mask"),
+                          ("orientation", "by_orientation")):
             groups = {}
             for r in recs:
                 g = r.get(key)
                 g = ("open" if g else "closed") if key == "open_mask" and g is not None else str(g)
                 groups.setdefault(g, []).append(r)
+            if key == "orientation":  # reports written before this field existed have none
+                groups.pop("None", None)
             s[name] = {g: {"n": len(v), **_rates(v, M.MEDIUM)} for g, v in sorted(groups.items())}
         out[m] = s
     return out
@@ -318,6 +324,20 @@ def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
             for s in summary.values():
                 v = s[name].get(g)
                 cells.append("-" if v is None else f"{_f(v['overall'], 0)} / {_f(v['trans'], 0)} / {_f(v['yaw_sym'], 0)}")
+            L.append(f"| {g} | {n} | " + " | ".join(cells) + " |")
+    orient = sorted({g for s in summary.values() for g in s.get("by_orientation", {})})
+    if orient:
+        L += ["", "## Yaw by target orientation (medium; Yaw@10° / YawSym@10°, %)", "",
+              "symmetric: no yaw (round table, lamps); symmetric_180: rectangular tables; free: placed with a free yaw "
+              "(not wall-, group- or axis-aligned); fixed: the rest.", ""]
+        L.append("| orientation | n | " + " | ".join(summary) + " |")
+        L.append("|---|---|" + "---|" * len(summary))
+        for g in orient:
+            n = next((s["by_orientation"][g]["n"] for s in summary.values() if g in s.get("by_orientation", {})), 0)
+            cells = []
+            for s in summary.values():
+                v = s.get("by_orientation", {}).get(g)
+                cells.append("-" if v is None else f"{_f(v['yaw'], 1)} / {_f(v['yaw_sym'], 1)}")
             L.append(f"| {g} | {n} | " + " | ".join(cells) + " |")
     return "\n".join(L) + "\n"
 

@@ -86,6 +86,21 @@ def symmetry_order(category: str) -> int:
     return SYMMETRY.get(category, 1)
 
 
+def orientation_kind(category: str, free_orientation: bool | None) -> str:
+    """How determinable a target's reference yaw is, for the yaw breakdown: "symmetric" (no yaw,
+    e.g. a round table), "symmetric_180" (a rectangular table), "free" (placed with a free yaw by
+    the generator: not tied to a wall, a group or the room axes), "fixed" (wall-, group- or
+    axis-aligned) or "unspecified" (the reference does not say)."""
+    order = symmetry_order(category)
+    if order == 0:
+        return "symmetric"
+    if order == 2:
+        return "symmetric_180"
+    if free_orientation is None:
+        return "unspecified"
+    return "free" if free_orientation else "fixed"
+
+
 def yaw_error(yaw, yaw_ref, order: int = 1):
     """Absolute yaw error in radians, [0, pi], modulo the symmetry ``order`` (0 = rotationally symmetric
     -> 0; 2 -> error modulo pi, in [0, pi/2]). Accepts floats or arrays."""

@@ -93,6 +93,9 @@ def test_compare_end_to_end(data, tmp_path, monkeypatch):
     # the report files
     table = (out / "table.md").read_text()
     assert "| gt | 100.0 | 100.0 | 100.0 | 100.0 | 100.0 | 100.0 |" in table
+    kinds = {r["orientation"] for r in res["records"] if r["method"] == "gt"}
+    assert kinds <= {"fixed", "free", "symmetric", "symmetric_180", "unspecified"} and kinds
+    assert "## Yaw by target orientation" in table and sum(g["n"] for g in S["gt"]["by_orientation"].values()) == 2
     for name in ("results.json", "curves.png", "collision_vs_threshold.png", "frustum_vs_threshold.png",
                  "translation_vs_threshold.png", "yaw_percentiles.png"):
         assert (out / name).is_file(), name

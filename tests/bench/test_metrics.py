@@ -217,3 +217,14 @@ def test_measure_rejects_non_pose(cube_prior):
     case, ref = make_case(cube_prior)
     with pytest.raises(ValueError, match="pose"):
         M.measure([0, 0, 0], case, ref)
+
+
+def test_orientation_kind():
+    from gopi_geo.bench.metrics import orientation_kind
+
+    assert orientation_kind("round_table", False) == "symmetric"
+    assert orientation_kind("ceiling_lamp", None) == "symmetric"
+    assert orientation_kind("dining_table", True) == "symmetric_180"
+    assert orientation_kind("chair", True) == "free"
+    assert orientation_kind("sofa", False) == "fixed"
+    assert orientation_kind("sofa", None) == "unspecified"
