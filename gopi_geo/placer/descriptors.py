@@ -70,6 +70,21 @@ def bev_profile(bev, t: np.ndarray, yaw: np.ndarray, distances=(0.3, 0.6, 1.0, 1
             "ahead_unknown": (lab == UNKNOWN).mean(1), "under_occupied": np.isin(lab0, (OCCUPIED, WALL, OUTSIDE)) * 1.0}
 
 
+def furniture_front_back(bev, t: np.ndarray, yaw: np.ndarray, distances=(0.3, 0.45, 0.6, 0.8, 1.0)) -> dict:
+    """Share of BEV cells holding furniture (OCCUPIED, not wall) at ``distances`` metres from the
+    footprint centre straight ahead and straight behind: {"furniture_ahead", "furniture_behind"}
+    (N,) each. A seat faces its table or desk: furniture ahead, not behind."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    xy = np.asarray(t)[:, :2]
+    D = np.asarray(distances)
+    out = {}
+    for name, sign in (("furniture_ahead", 1.0), ("furniture_behind", -1.0)):
+        pts = xy[:, None, :] + sign * D[None, :, None] * np.stack([c, s], -1)[:, None, :]
+        i, j, ok = bev.cell_of(pts)
+        out[name] = (np.where(ok, bev.label[i, j], UNKNOWN) == OCCUPIED).mean(1)
+    return out
+
+
 def axis_alignment(yaw: np.ndarray, room_yaw: float) -> np.ndarray:
     """cos(4 (yaw - room_yaw)) (N,): 1 on a room axis, -1 on a diagonal."""
     return np.cos(4.0 * (np.asarray(yaw) - room_yaw))

@@ -42,6 +42,7 @@ class HeuristicWeights:
     axis: float = 1.0
     ahead_free: float = 0.2
     faces_furniture: float = 0.5
+    furniture_front_back: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -208,6 +209,7 @@ def candidate_descriptors(geom: SceneGeometry, furn: FurnitureGeometry, prior: F
         "cam_dist": np.linalg.norm(t[:, :2] - geom.camera.center[:2], axis=1),
     }
     out.update(prof)
+    out.update(D.furniture_front_back(geom.bev, t, yaw))
     out["n_failed"] = sum((~checks[c].passed) * 1.0 for c in ("collision", "free_space", "support", "frustum", "walls"))
     return out
 
@@ -218,14 +220,17 @@ def heuristic_score(desc: dict, category: str, weights: HeuristicWeights = Heuri
     fit * IoU(visible rectangle, M) + feasible * [all checks pass] - per_failed_check * #failed
     + back_to_wall * exp(-max(back gap, 0) / 0.15) (wall-type categories only)
     + faces_camera * max(cos(front, to camera), 0) + axis * cos(4 (yaw - room yaw)) + ahead_free * share
-    of free floor in front (seats: faces_furniture * share of occupied floor in front, a table or desk)."""
+    of free floor in front (seats instead: faces_furniture * share of blocked floor in front +
+    furniture_front_back * (share of furniture straight ahead - share straight behind): a seat faces
+    its table or desk and does not turn its back on it)."""
     w = weights
     s = w.fit * desc["fit_iou"] + w.feasible * (desc["n_failed"] == 0) - w.per_failed_check * desc["n_failed"]
     if category in wall_categories:
         s = s + w.back_to_wall * np.exp(-np.maximum(desc["wall_back"], 0.0) / 0.15)
     s = s + w.faces_camera * np.maximum(desc["faces_camera"], 0.0) + w.axis * desc["axis_align"]
     if category in seat_categories:
-        return s + w.faces_furniture * desc["ahead_blocked"]
+        return (s + w.faces_furniture * desc["ahead_blocked"]
+                + w.furniture_front_back * (desc["furniture_ahead"] - desc["furniture_behind"]))
     return s + w.ahead_free * desc["ahead_free"]
 
 

@@ -81,7 +81,7 @@ def test_bad_arguments_raise(backed_case, cabinet):
 
 def _desc(**over):
     d = {"fit_iou": 0.8, "n_failed": 0.0, "wall_back": 1.0, "faces_camera": 0.0, "axis_align": 1.0,
-         "ahead_blocked": 0.0, "ahead_free": 0.0}
+         "ahead_blocked": 0.0, "ahead_free": 0.0, "furniture_ahead": 0.0, "furniture_behind": 0.0}
     d.update(over)
     return {k: np.array([v], float) for k, v in d.items()}
 
@@ -95,6 +95,10 @@ def test_heuristic_armchair_backs_onto_walls_and_faces_furniture():
     facing = heuristic_score(_desc(ahead_blocked=1.0), "armchair")[0]
     assert backed - base == pytest.approx(w.back_to_wall * (1.0 - np.exp(-1.0 / 0.15)))
     assert facing - base == pytest.approx(w.faces_furniture)
+    # a chair with its table straight ahead beats the same chair turned round (table behind it)
+    to_table = heuristic_score(_desc(ahead_blocked=1.0, furniture_ahead=0.6), "chair")[0]
+    turned = heuristic_score(_desc(furniture_behind=0.6), "chair")[0]
+    assert to_table - turned == pytest.approx(w.faces_furniture + 1.2 * w.furniture_front_back)
     # a free-standing category gets neither term, and a failed check costs more than the back-to-wall bonus
     assert heuristic_score(_desc(wall_back=0.0), "floor_lamp")[0] == heuristic_score(_desc(), "floor_lamp")[0]
     assert heuristic_score(_desc(wall_back=0.0, n_failed=1.0), "armchair")[0] < base
@@ -109,3 +113,18 @@ def test_snap_to_axes_only_near_an_axis():
     want = room + np.radians([0.0, 0.0, 90.0, 180.0, 20.0, 45.0, -96.0])
     np.testing.assert_allclose(got, want, atol=1e-12)
     np.testing.assert_array_equal(yaw, room + np.radians([3.0, -4.0, 92.0, 184.9, 20.0, 45.0, -96.0]))  # not in place
+
+
+def test_furniture_front_back_on_a_known_map():
+    from gopi_geo.geometry.walls import BEVMap, FREE, OCCUPIED, WALL
+    from gopi_geo.placer.descriptors import furniture_front_back
+
+    label = np.full((40, 40), FREE, np.uint8)  # 0.1 m cells from (-2, -2)
+    label[25:30, :] = OCCUPIED  # a table for x in [0.5, 1.0)
+    label[:12, :] = WALL  # a wall for x < -0.8 (not furniture)
+    bev = BEVMap(np.array([-2.0, -2.0]), 0.1, label, np.zeros(label.shape, np.float32))
+    t = np.zeros((2, 3))
+    f = furniture_front_back(bev, t, np.array([0.0, np.pi]))  # facing +x (the table), facing -x
+    # samples at 0.3, 0.45, 0.6, 0.8, 1.0 m: 0.6 and 0.8 fall on the table
+    np.testing.assert_allclose(f["furniture_ahead"], [0.4, 0.0])
+    np.testing.assert_allclose(f["furniture_behind"], [0.0, 0.4])  # the wall behind the first never counts
