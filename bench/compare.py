@@ -328,8 +328,8 @@ def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
     orient = sorted({g for s in summary.values() for g in s.get("by_orientation", {})})
     if orient:
         L += ["", "## Yaw by target orientation (medium; Yaw@10° / YawSym@10°, %)", "",
-              "symmetric: no yaw (round table, lamps); symmetric_180: rectangular tables; free: placed with a free yaw "
-              "(not wall-, group- or axis-aligned); fixed: the rest.", ""]
+              "symmetric: no yaw (round table, lamps); symmetric_180: rectangular tables; free: a random yaw or one "
+              "jittered off its wall / group alignment; fixed: the rest.", ""]
         L.append("| orientation | n | " + " | ".join(summary) + " |")
         L.append("|---|---|" + "---|" * len(summary))
         for g in orient:

@@ -88,9 +88,9 @@ def symmetry_order(category: str) -> int:
 
 def orientation_kind(category: str, free_orientation: bool | None) -> str:
     """How determinable a target's reference yaw is, for the yaw breakdown: "symmetric" (no yaw,
-    e.g. a round table), "symmetric_180" (a rectangular table), "free" (placed with a free yaw by
-    the generator: not tied to a wall, a group or the room axes), "fixed" (wall-, group- or
-    axis-aligned) or "unspecified" (the reference does not say)."""
+    e.g. a round table), "symmetric_180" (a rectangular table), "free" (the generator gave it a
+    random yaw or jittered it off its wall / group alignment: reference ``free_orientation``),
+    "fixed" (wall-, group- or axis-aligned) or "unspecified" (the reference does not say)."""
     order = symmetry_order(category)
     if order == 0:
         return "symmetric"
