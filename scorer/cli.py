@@ -77,6 +77,10 @@ def train_blend_cmd(data, out, n_val, workers, seed, install):
     cache = out / "candidates_val.npz"
     cases = list_cases(data, "val")
     cases = cases[:n_val] if n_val else cases
+    if not cases:
+        from gopi_geo.errors import GopiInputError
+
+        raise GopiInputError("data", f"{data} has no cases in its val split (the blend is chosen on val)")
     if cache.is_file() and len(CandidateData.load(cache).cases) == len(cases):
         val = CandidateData.load(cache)
     else:

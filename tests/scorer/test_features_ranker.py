@@ -108,3 +108,18 @@ def test_train_blend_cli_reports_a_blend_per_shipped_ranker(tmp_path):
     for r in rep.values():
         assert r["heuristic_blend"] in BLENDS and len(r["blends"]) == len(BLENDS)
     assert {p: p.read_text() for p in before} == before  # without --install the shipped weights stay as they are
+
+
+def test_train_blend_cli_without_val_cases_is_a_clear_error(tmp_path):
+    from click.testing import CliRunner
+
+    from gopi_geo.cli import main
+
+    import json
+
+    empty = tmp_path / "data"  # a benchmark whose manifest lists no val cases
+    empty.mkdir()
+    (empty / "manifest.json").write_text(json.dumps({"splits": {"train": [], "val": [], "test": []}}))
+    res = CliRunner().invoke(main, ["train", "blend", "--data", str(empty), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    assert "no cases in its val split" in res.output
