@@ -123,3 +123,22 @@ def test_train_blend_cli_without_val_cases_is_a_clear_error(tmp_path):
     res = CliRunner().invoke(main, ["train", "blend", "--data", str(empty), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2
     assert "no cases in its val split" in res.output
+
+
+def test_fit_models_writes_both_rankers_with_their_blend(tmp_path):
+    import json
+
+    from gopi_geo.scorer.ranker import LearnedRanker
+    from gopi_geo.scorer.train import BLENDS, collect, fit_models
+
+    fc = FeatureConfig(k=16)
+    train = collect(sorted((TINY / "train").iterdir())[:3], seed=0, features=fc, workers=1, progress=False)
+    val = collect(sorted((TINY / "val").iterdir())[:2], seed=0, features=fc, workers=1, progress=False)
+    rep = fit_models(train, val, tmp_path, epochs=2, seed=0, features=fc, progress=False)
+    assert rep["best"] in ("nn", "gb")
+    for name, file in (("nn", "scorer.pt"), ("gb", "gb_ranker.pkl")):
+        assert rep[name]["heuristic_blend"] in BLENDS
+        r = LearnedRanker.load(tmp_path / file)
+        assert r.heuristic_blend == rep[name]["heuristic_blend"] and r.features == fc
+    assert (tmp_path / "training_curve.png").is_file()
+    assert json.loads((tmp_path / "report.json").read_text())["n_val_cases"] == 2
