@@ -21,11 +21,19 @@ DEFAULT_MODEL = WEIGHTS_DIR / "scorer.pt"
 GB_MODEL = WEIGHTS_DIR / "gb_ranker.pkl"
 
 
-def standardise(s: np.ndarray) -> np.ndarray:
-    """(N,) scores shifted to zero mean and scaled to unit standard deviation (constant -> zeros)."""
+def group_standardise(s: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """(N,) scores standardised within each group (case): zero mean, unit standard deviation; a
+    constant group becomes zeros."""
     s = np.asarray(s, dtype=np.float64)
-    sd = s.std()
-    return (s - s.mean()) / sd if sd > 1e-12 else np.zeros_like(s)
+    n = np.bincount(groups).astype(np.float64)
+    mean = np.bincount(groups, s) / n
+    sd = np.sqrt(np.bincount(groups, (s - mean[groups]) ** 2) / n)[groups]
+    return np.where(sd > 1e-12, (s - mean[groups]) / np.maximum(sd, 1e-12), 0.0)
+
+
+def standardise(s: np.ndarray) -> np.ndarray:
+    """(N,) scores of one case standardised (``group_standardise`` with a single group)."""
+    return group_standardise(s, np.zeros(len(s), dtype=np.int64))
 
 
 class LearnedRanker:
@@ -40,10 +48,13 @@ class LearnedRanker:
         self.features = features
         self.heuristic_blend = heuristic_blend
 
+    def model_scores(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """(N,) raw model scores of features X (N, D) and context points P (N, K, 3), no blend."""
+        return self.model.score(X, P if isinstance(self.model, CandidateScorer) and self.model.use_points else None)
+
     def score_candidates(self, cs) -> np.ndarray:
         """(N,) scores of a placer CandidateSet, higher is better."""
-        X, P = candidate_features(cs, self.features)
-        s = self.model.score(X, P if isinstance(self.model, CandidateScorer) and self.model.use_points else None)
+        s = self.model_scores(*candidate_features(cs, self.features))
         if self.heuristic_blend:
             from gopi_geo.placer.placer import heuristic_score
 

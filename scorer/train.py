@@ -16,6 +16,7 @@ from gopi_geo.errors import GopiInputError
 
 from .features import FeatureConfig, candidate_features, feature_names, pose_distance
 from .model import CandidateScorer, GBRanker, mean_top1_distance, top1_hit_rate
+from .ranker import group_standardise
 
 
 @dataclass
@@ -125,16 +126,6 @@ def selection_metrics(scores: np.ndarray, data: CandidateData) -> dict:
 
 
 BLENDS = (0.0, 0.25, 0.5, 1.0, 2.0)
-
-
-def group_standardise(s: np.ndarray, groups: np.ndarray) -> np.ndarray:
-    """(N,) scores standardised within each group (case): zero mean, unit standard deviation."""
-    s = np.asarray(s, dtype=np.float64)
-    n = np.bincount(groups).astype(np.float64)
-    mean = np.bincount(groups, s) / n
-    var = np.bincount(groups, (s - mean[groups]) ** 2) / n
-    sd = np.sqrt(var)
-    return np.where(sd[groups] > 1e-12, (s - mean[groups]) / np.maximum(sd[groups], 1e-12), 0.0)
 
 
 def choose_blend(model_scores: np.ndarray, data: CandidateData, blends=BLENDS) -> tuple[float, dict]:
