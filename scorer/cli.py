@@ -1,9 +1,32 @@
-"""`gopi-geo train scorer`: collect candidates on a benchmark, train, compare, save."""
+"""`gopi-geo train scorer` (collect candidates on a benchmark, train, compare, save) and `gopi-geo
+train blend` (choose the shipped rankers' heuristic blend on val)."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import click
+
+
+def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, workers: int, features=None):
+    """The placer's candidates on the first ``n`` cases (0 = all) of ``split``, from ``cache`` when it
+    holds exactly those cases, else collected and written there."""
+    from gopi_geo.bench.compare import list_cases
+    from gopi_geo.errors import GopiInputError
+
+    from .features import FeatureConfig
+    from .train import CandidateData, collect
+
+    cases = list_cases(data, split)
+    cases = cases[:n] if n else cases
+    if not cases:
+        raise GopiInputError("data", f"{data} has no cases in its {split} split")
+    if cache.is_file():
+        cached = CandidateData.load(cache)
+        if len(cached.cases) == len(cases):
+            return cached
+    out = collect(cases, seed, features or FeatureConfig(), workers=workers)
+    out.save(cache)
+    return out
 
 
 @click.command("scorer")
@@ -22,22 +45,12 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, install):
     import json
     import shutil
 
-    from gopi_geo.bench.compare import list_cases
-
     from .ranker import DEFAULT_MODEL, GB_MODEL
-    from .train import CandidateData, collect, fit_models
+    from .train import fit_models
 
     out.mkdir(parents=True, exist_ok=True)
-    sets = {}
-    for split, n in (("train", n_train), ("val", n_val)):
-        cache = out / f"candidates_{split}.npz"
-        cases = list_cases(data, split)
-        cases = cases[:n] if n else cases
-        if cache.is_file() and len(CandidateData.load(cache).cases) == len(cases):
-            sets[split] = CandidateData.load(cache)
-        else:
-            sets[split] = collect(cases, seed, workers=workers)
-            sets[split].save(cache)
+    sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers)
+            for split, n in (("train", n_train), ("val", n_val))}
     rep = fit_models(sets["train"], sets["val"], out, epochs, seed)
     click.echo(json.dumps(rep, indent=2))
     if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
@@ -63,33 +76,18 @@ def train_blend_cmd(data, out, n_val, workers, seed, install):
     0, 0.25, 0.5, 1 and 2, and the weight with the smallest mean distance of the pick is kept."""
     import json
 
-    from gopi_geo.bench.compare import list_cases
-
-    from .model import CandidateScorer
     from .ranker import DEFAULT_MODEL, GB_MODEL, LearnedRanker
-    from .train import CandidateData, choose_blend, collect
+    from .train import choose_blend
 
     rankers = {"default": (DEFAULT_MODEL, LearnedRanker.load(DEFAULT_MODEL)), "gb": (GB_MODEL, LearnedRanker.load(GB_MODEL))}
     features = rankers["default"][1].features
     if rankers["gb"][1].features != features:
         raise click.UsageError("the shipped rankers use different feature configurations")
     out.mkdir(parents=True, exist_ok=True)
-    cache = out / "candidates_val.npz"
-    cases = list_cases(data, "val")
-    cases = cases[:n_val] if n_val else cases
-    if not cases:
-        from gopi_geo.errors import GopiInputError
-
-        raise GopiInputError("data", f"{data} has no cases in its val split (the blend is chosen on val)")
-    if cache.is_file() and len(CandidateData.load(cache).cases) == len(cases):
-        val = CandidateData.load(cache)
-    else:
-        val = collect(cases, seed, features, workers=workers)
-        val.save(cache)
+    val = _split_candidates(data, "val", n_val, out / "candidates_val.npz", seed, workers, features)
     report = {}
     for name, (path, r) in rankers.items():
-        use_points = isinstance(r.model, CandidateScorer) and r.model.use_points
-        blend, table = choose_blend(r.model.score(val.X, val.P if use_points else None), val)
+        blend, table = choose_blend(r.model_scores(val.X, val.P), val)
         report[name] = {"weights": str(path), "heuristic_blend": blend, "blends": table}
         click.echo(f"{name}: heuristic_blend {blend} " + ", ".join(
             f"{b}: dist {m['mean_pick_dist']:.3f} trans {100 * m['trans@0.3']:.1f} yaw {100 * m['yaw@10']:.1f} "
