@@ -54,18 +54,21 @@ def wall_distances(walls: list, t: np.ndarray, yaw: np.ndarray, half_extent: np.
     return np.clip(out, -1.0, MAX_WALL_DIST)
 
 
+def labels_along_front(bev, t: np.ndarray, yaw: np.ndarray, distances) -> np.ndarray:
+    """BEV labels (N, K) at signed ``distances`` (K,) metres from each footprint centre t (N, 3)
+    along its front direction (negative = behind); UNKNOWN off the map."""
+    xy = np.asarray(t)[:, :2]
+    front = np.stack([np.cos(yaw), np.sin(yaw)], -1)
+    i, j, ok = bev.cell_of(xy[:, None, :] + np.asarray(distances)[None, :, None] * front[:, None, :])
+    return np.where(ok, bev.label[i, j], UNKNOWN)
+
+
 def bev_profile(bev, t: np.ndarray, yaw: np.ndarray, distances=(0.3, 0.6, 1.0, 1.5)) -> dict:
     """Share of BEV labels sampled along the front direction at ``distances`` beyond the footprint
     centre: {"ahead_free", "ahead_blocked", "ahead_unknown"} (N,) each, plus "under_occupied" (N,),
     1 when the footprint centre's cell is OCCUPIED, WALL or OUTSIDE."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    xy = np.asarray(t)[:, :2]
-    D = np.asarray(distances)
-    pts = xy[:, None, :] + D[None, :, None] * np.stack([c, s], -1)[:, None, :]
-    i, j, ok = bev.cell_of(pts)
-    lab = np.where(ok, bev.label[i, j], UNKNOWN)
-    i0, j0, ok0 = bev.cell_of(xy)
-    lab0 = np.where(ok0, bev.label[i0, j0], UNKNOWN)
+    lab = labels_along_front(bev, t, yaw, distances)
+    lab0 = labels_along_front(bev, t, yaw, (0.0,))[:, 0]
     return {"ahead_free": (lab == FREE).mean(1), "ahead_blocked": np.isin(lab, (OCCUPIED, WALL, OUTSIDE)).mean(1),
             "ahead_unknown": (lab == UNKNOWN).mean(1), "under_occupied": np.isin(lab0, (OCCUPIED, WALL, OUTSIDE)) * 1.0}
 
@@ -74,15 +77,9 @@ def furniture_front_back(bev, t: np.ndarray, yaw: np.ndarray, distances=(0.3, 0.
     """Share of BEV cells holding furniture (OCCUPIED, not wall) at ``distances`` metres from the
     footprint centre straight ahead and straight behind: {"furniture_ahead", "furniture_behind"}
     (N,) each. A seat faces its table or desk: furniture ahead, not behind."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    xy = np.asarray(t)[:, :2]
-    D = np.asarray(distances)
-    out = {}
-    for name, sign in (("furniture_ahead", 1.0), ("furniture_behind", -1.0)):
-        pts = xy[:, None, :] + sign * D[None, :, None] * np.stack([c, s], -1)[:, None, :]
-        i, j, ok = bev.cell_of(pts)
-        out[name] = (np.where(ok, bev.label[i, j], UNKNOWN) == OCCUPIED).mean(1)
-    return out
+    D = np.asarray(distances, dtype=np.float64)
+    return {name: (labels_along_front(bev, t, yaw, sign * D) == OCCUPIED).mean(1)
+            for name, sign in (("furniture_ahead", 1.0), ("furniture_behind", -1.0))}
 
 
 def axis_alignment(yaw: np.ndarray, room_yaw: float) -> np.ndarray:
