@@ -313,32 +313,29 @@ def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
                  f"{_f(s['peak_rss_mb']['max'], 0)} | {_f(s['rss_delta_mb']['max'], 0)} | {s['error']} | {s['timeout']} |")
     L.append("")
     L.append("latency = the method call only; load = reading the case folder; RSS = the worker process (interpreter and imports included).")
-    for name, head in (("by_mask", "Open vs closed mask"), ("by_room_type", "Per room type"), ("by_category", "Per category")):
-        L += ["", f"## {head} (medium; Overall / Trans@0.3m / YawSym@10°, %)", ""]
+    def overall_trans_yawsym(v):
+        return f"{_f(v['overall'], 0)} / {_f(v['trans'], 0)} / {_f(v['yaw_sym'], 0)}"
+
+    def yaw_yawsym(v):
+        return f"{_f(v['yaw'], 1)} / {_f(v['yaw_sym'], 1)}"
+
+    sections = [(n, f"{h} (medium; Overall / Trans@0.3m / YawSym@10°, %)", "group", overall_trans_yawsym, None)
+                for n, h in (("by_mask", "Open vs closed mask"), ("by_room_type", "Per room type"),
+                             ("by_category", "Per category"))]
+    sections.append(("by_orientation", "Yaw by target orientation (medium; Yaw@10° / YawSym@10°, %)", "orientation",
+                     yaw_yawsym, "symmetric: no yaw (round table, lamps); symmetric_180: rectangular tables; free: a "
+                                 "random yaw or one jittered off its wall / group alignment; fixed: the rest."))
+    for name, head, col, cell, note in sections:
         groups = sorted({g for s in summary.values() for g in s[name]})
-        L.append("| group | n | " + " | ".join(summary) + " |")
+        if not groups:
+            continue
+        L += ["", f"## {head}", ""] + ([note, ""] if note else [])
+        L.append(f"| {col} | n | " + " | ".join(summary) + " |")
         L.append("|---|---|" + "---|" * len(summary))
         for g in groups:
             n = next((s[name][g]["n"] for s in summary.values() if g in s[name]), 0)
-            cells = []
-            for s in summary.values():
-                v = s[name].get(g)
-                cells.append("-" if v is None else f"{_f(v['overall'], 0)} / {_f(v['trans'], 0)} / {_f(v['yaw_sym'], 0)}")
-            L.append(f"| {g} | {n} | " + " | ".join(cells) + " |")
-    orient = sorted({g for s in summary.values() for g in s.get("by_orientation", {})})
-    if orient:
-        L += ["", "## Yaw by target orientation (medium; Yaw@10° / YawSym@10°, %)", "",
-              "symmetric: no yaw (round table, lamps); symmetric_180: rectangular tables; free: a random yaw or one "
-              "jittered off its wall / group alignment; fixed: the rest.", ""]
-        L.append("| orientation | n | " + " | ".join(summary) + " |")
-        L.append("|---|---|" + "---|" * len(summary))
-        for g in orient:
-            n = next((s["by_orientation"][g]["n"] for s in summary.values() if g in s.get("by_orientation", {})), 0)
-            cells = []
-            for s in summary.values():
-                v = s.get("by_orientation", {}).get(g)
-                cells.append("-" if v is None else f"{_f(v['yaw'], 1)} / {_f(v['yaw_sym'], 1)}")
-            L.append(f"| {g} | {n} | " + " | ".join(cells) + " |")
+            L.append(f"| {g} | {n} | " + " | ".join("-" if s[name].get(g) is None else cell(s[name][g])
+                                                    for s in summary.values()) + " |")
     return "\n".join(L) + "\n"
 
 
