@@ -52,13 +52,16 @@ class LearnedRanker:
         """(N,) raw model scores of features X (N, D) and context points P (N, K, 3), no blend."""
         return self.model.score(X, P if isinstance(self.model, CandidateScorer) and self.model.use_points else None)
 
-    def score_candidates(self, cs) -> np.ndarray:
-        """(N,) scores of a placer CandidateSet, higher is better."""
+    def score_candidates(self, cs, heuristic: np.ndarray | None = None) -> np.ndarray:
+        """(N,) scores of a placer CandidateSet, higher is better. ``heuristic`` (N,) is the placer's
+        heuristic score to blend in (default: ``heuristic_score`` with its default configuration)."""
         s = self.model_scores(*candidate_features(cs, self.features))
         if self.heuristic_blend:
-            from gopi_geo.placer.placer import heuristic_score
+            if heuristic is None:
+                from gopi_geo.placer.placer import heuristic_score
 
-            s = standardise(s) + self.heuristic_blend * standardise(heuristic_score(cs.desc, cs.prior.category))
+                heuristic = heuristic_score(cs.desc, cs.prior.category)
+            s = standardise(s) + self.heuristic_blend * standardise(heuristic)
         return s
 
     def save(self, path) -> None:

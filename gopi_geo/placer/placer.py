@@ -267,7 +267,8 @@ class CandidateSet:
 
 class Placer:
     """Reusable geometry-first placer. ``ranker`` is None for the heuristic (method "geo") or any
-    object with ``score_candidates(CandidateSet) -> (N,)`` (the learned scorer, "geo+scorer")."""
+    object with ``score_candidates(CandidateSet, heuristic=(N,)) -> (N,)`` (the learned scorer,
+    "geo+scorer"), which is handed this placer's heuristic score to blend in if it wants."""
 
     def __init__(self, config: PlacerConfig | None = None, ranker=None, method: str | None = None):
         self.config = config or PlacerConfig()
@@ -386,12 +387,17 @@ class Placer:
         tm["descriptors"] = time.perf_counter() - t1
         return CandidateSet(T, Y, checks, desc, geom, furn, furniture, n_generated, fallbacks)
 
+    def heuristic(self, cs: CandidateSet) -> np.ndarray:
+        """(N,) the ``geo`` heuristic score of the candidates under this placer's configuration."""
+        c = self.config
+        return heuristic_score(cs.desc, cs.prior.category, c.weights, c.wall_categories, c.seat_categories)
+
     def rank(self, cs: CandidateSet) -> np.ndarray:
-        """(N,) ranking scores, higher is better."""
+        """(N,) ranking scores, higher is better: the heuristic, or the ranker (which may blend in
+        this placer's heuristic)."""
         if self.ranker is None:
-            return heuristic_score(cs.desc, cs.prior.category, self.config.weights, self.config.wall_categories,
-                                   self.config.seat_categories)
-        return np.asarray(self.ranker.score_candidates(cs), dtype=np.float64)
+            return self.heuristic(cs)
+        return np.asarray(self.ranker.score_candidates(cs, heuristic=self.heuristic(cs)), dtype=np.float64)
 
     def place(self, scene: SceneObservation, furniture: FurniturePrior, k: int | None = None, seed: int = 0) -> Placement:
         """Place ``furniture`` in ``scene``: the best pose, its checks and k distinct alternatives.

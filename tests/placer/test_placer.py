@@ -128,3 +128,21 @@ def test_furniture_front_back_on_a_known_map():
     # samples at 0.3, 0.45, 0.6, 0.8, 1.0 m: 0.6 and 0.8 fall on the table
     np.testing.assert_allclose(f["furniture_ahead"], [0.4, 0.0])
     np.testing.assert_allclose(f["furniture_behind"], [0.0, 0.4])  # the wall behind the first never counts
+
+
+def test_ranker_gets_the_placers_own_heuristic(backed_case, cabinet):
+    from dataclasses import replace
+
+    from gopi_geo.placer import HeuristicWeights, PlacerConfig
+
+    class Recorder:
+        def score_candidates(self, cs, heuristic=None):
+            self.cs, self.heuristic = cs, heuristic
+            return -np.arange(len(cs.t), dtype=float)
+
+    _, scene, _ = backed_case
+    rec = Recorder()
+    cfg = PlacerConfig(weights=replace(HeuristicWeights(), back_to_wall=5.0, axis=0.0))
+    Placer(cfg, ranker=rec).place(scene, cabinet, seed=0)
+    np.testing.assert_array_equal(rec.heuristic, Placer(cfg).heuristic(rec.cs))
+    assert not np.array_equal(rec.heuristic, Placer().heuristic(rec.cs))  # the configured weights, not the defaults
