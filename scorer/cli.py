@@ -37,9 +37,11 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
 @click.option("--epochs", default=40, show_default=True, type=click.IntRange(1))
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1))
 @click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--plain-yaw-weight", default=0.0, show_default=True, type=click.FloatRange(0.0),
+              help="label share (per radian) of the yaw error that ignores the object's symmetry")
 @click.option("--install/--no-install", default=False,
               help="copy the better model into the package's shipped weights")
-def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, install):
+def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, plain_yaw_weight, install):
     """Train the candidate scorer (neural and gradient-boosting) on DATA's train split, early-stopping
     and selecting on its val split; writes models, training_curve.png and report.json to OUT."""
     import json
@@ -51,7 +53,7 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, install):
     out.mkdir(parents=True, exist_ok=True)
     sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers)
             for split, n in (("train", n_train), ("val", n_val))}
-    rep = fit_models(sets["train"], sets["val"], out, epochs, seed)
+    rep = fit_models(sets["train"], sets["val"], out, epochs, seed, plain_yaw_weight=plain_yaw_weight)
     click.echo(json.dumps(rep, indent=2))
     if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
         src = out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl")

@@ -13,6 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gopi_geo.errors import GopiInputError
+from gopi_geo.types import wrap_angle
+
 # the placer's descriptor names, grouped for the ablation study
 DESCRIPTOR_GROUPS = {
     "fit": ("fit_iou", "overflow", "coverage", "inside_frustum", "edge_left", "edge_top", "edge_right", "edge_bottom"),
@@ -20,9 +23,12 @@ DESCRIPTOR_GROUPS = {
     "axes": ("axis_align", "faces_camera"),
     "free_space": ("ahead_free", "ahead_blocked", "ahead_unknown", "under_occupied", "hidden", "behind_structure",
                    "collision", "collides", "n_failed"),
-    "layout": ("cam_dist", "support_gap"),
+    "layout": ("cam_dist", "support_gap", "furniture_ahead", "furniture_behind"),
 }
 DESCRIPTORS = tuple(n for g in DESCRIPTOR_GROUPS.values() for n in g)
+# the descriptor columns of rankers saved before furniture_ahead / furniture_behind existed (their
+# .json has no "descriptors" list): kept so those weights still load and score the same
+DESCRIPTORS_V1 = tuple(n for n in DESCRIPTORS if n not in ("furniture_ahead", "furniture_behind"))
 CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "chair", "office_chair", "armchair", "sofa",
               "coffee_table", "tv_stand", "dining_table", "round_table", "bookshelf", "cabinet", "ceiling_lamp",
               "floor_lamp")
@@ -32,23 +38,29 @@ CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "chair", "offi
 class FeatureConfig:
     """radius (metres) and k (points) of the local context; context_voxel: scene point grid (metres)
     used for the context; drop: descriptor groups to zero out (for ablations), "category", "size",
-    "context" are accepted too."""
+    "context" are accepted too; descriptors: the placer descriptors used as columns, in order (a
+    ranker keeps the list it was trained with)."""
 
     radius: float = 1.5
     k: int = 64
     context_voxel: float = 0.08
     drop: tuple = ()
+    descriptors: tuple = DESCRIPTORS
 
 
 def feature_names(config: FeatureConfig = FeatureConfig()) -> tuple:
     """Names of the descriptor columns, in order."""
-    return DESCRIPTORS + ("size_x", "size_y", "size_z", "height_above_floor") + tuple(f"cat_{c}" for c in CATEGORIES)
+    return tuple(config.descriptors) + ("size_x", "size_y", "size_z", "height_above_floor") + tuple(
+        f"cat_{c}" for c in CATEGORIES)
 
 
 def descriptor_matrix(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
     """(N, D) float32 descriptors of the N candidates of a CandidateSet."""
     n = len(cs.t)
-    cols = [np.asarray(cs.desc[name], np.float64).reshape(n) for name in DESCRIPTORS]
+    missing = [name for name in config.descriptors if name not in cs.desc]
+    if missing:
+        raise GopiInputError("features.descriptors", f"the placer does not compute {missing}")
+    cols = [np.asarray(cs.desc[name], np.float64).reshape(n) for name in config.descriptors]
     size = cs.furn.bounds[1] - cs.furn.bounds[0]
     floor = cs.geom.support.floor_z(cs.t[:, :2])
     cols += [np.full(n, size[0]), np.full(n, size[1]), np.full(n, size[2]), cs.t[:, 2] + cs.furn.bounds[0, 2] - floor]
@@ -60,7 +72,7 @@ def descriptor_matrix(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray
     for g in config.drop:
         idx = []
         if g in DESCRIPTOR_GROUPS:
-            idx = [names.index(c) for c in DESCRIPTOR_GROUPS[g]]
+            idx = [names.index(c) for c in DESCRIPTOR_GROUPS[g] if c in names]
         elif g == "category":
             idx = [i for i, c in enumerate(names) if c.startswith("cat_")]
         elif g == "size":
@@ -106,12 +118,24 @@ def candidate_features(cs, config: FeatureConfig = FeatureConfig()) -> tuple[np.
 
 
 def pose_distance(t: np.ndarray, yaw: np.ndarray, ref_t: np.ndarray, ref_yaw: float, symmetry: int = 1,
-                  yaw_weight: float = 0.3) -> np.ndarray:
+                  yaw_weight: float = 0.3, plain_yaw_weight: float = 0.0) -> np.ndarray:
     """Training label (N,): translation error (metres) + yaw_weight * symmetry-aware yaw error
-    (radians). symmetry: 1 none, 2 (180 degrees), 4 (90 degrees), 0 (rotationally symmetric)."""
+    (radians) + plain_yaw_weight * yaw error ignoring the symmetry (radians). symmetry: 1 none, 2
+    (180 degrees), 4 (90 degrees), 0 (rotationally symmetric). A small ``plain_yaw_weight`` breaks
+    the tie between a symmetric object's equivalent yaws in favour of the reference's own."""
     e_t = np.linalg.norm(np.asarray(t) - ref_t, axis=1)
+    plain = np.abs(wrap_angle(np.asarray(yaw, np.float64) - ref_yaw))
     if symmetry == 0:
-        return e_t
+        return e_t + plain_yaw_weight * plain
     period = 2 * np.pi / symmetry
     dy = np.abs((np.asarray(yaw) - ref_yaw + period / 2) % period - period / 2)
-    return e_t + yaw_weight * dy
+    return e_t + yaw_weight * dy + plain_yaw_weight * plain
+
+
+def label_distance(e_t: np.ndarray, e_yaw_deg: np.ndarray, e_yaw_sym_deg: np.ndarray, yaw_weight: float = 0.3,
+                   plain_yaw_weight: float = 0.0) -> np.ndarray:
+    """``pose_distance`` (N,) from known errors: translation e_t (N,) metres, plain and
+    symmetry-aware yaw errors (N,) in degrees."""
+    return (np.asarray(e_t, np.float64) + yaw_weight * np.radians(e_yaw_sym_deg)
+            + plain_yaw_weight * np.radians(e_yaw_deg))
+

@@ -13,7 +13,7 @@ import numpy as np
 
 from gopi_geo.errors import GopiInputError
 
-from .features import FeatureConfig, candidate_features
+from .features import DESCRIPTORS_V1, FeatureConfig, candidate_features
 from .model import CandidateScorer, GBRanker
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
@@ -70,7 +70,8 @@ class LearnedRanker:
         self.model.save(path)
         meta = {"model": type(self.model).__name__, "features": {"radius": self.features.radius, "k": self.features.k,
                                                                   "context_voxel": self.features.context_voxel,
-                                                                  "drop": list(self.features.drop)},
+                                                                  "drop": list(self.features.drop),
+                                                                  "descriptors": list(self.features.descriptors)},
                 "heuristic_blend": self.heuristic_blend}
         Path(str(path) + ".json").write_text(json.dumps(meta, indent=2))
 
@@ -87,7 +88,8 @@ class LearnedRanker:
         if kind is None:
             raise GopiInputError(str(meta_path), f"unknown model kind {meta.get('model')!r}")
         f = meta.get("features", {})
-        fc = FeatureConfig(f.get("radius", 1.5), f.get("k", 64), f.get("context_voxel", 0.08), tuple(f.get("drop", ())))
+        fc = FeatureConfig(f.get("radius", 1.5), f.get("k", 64), f.get("context_voxel", 0.08), tuple(f.get("drop", ())),
+                           tuple(f.get("descriptors", DESCRIPTORS_V1)))
         return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
 
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from gopi_geo.errors import GopiInputError
 
-from .features import FeatureConfig, candidate_features, feature_names, pose_distance
+from .features import FeatureConfig, candidate_features, feature_names, label_distance, pose_distance
 from .model import CandidateScorer, GBRanker, mean_top1_distance, top1_hit_rate
 from .ranker import group_standardise
 
@@ -43,6 +43,15 @@ class CandidateData:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         arrays = {k: getattr(self, k) for k in self._ARRAYS if getattr(self, k) is not None}
         np.savez_compressed(path, cases=np.array(self.cases), **arrays)
+
+    def relabelled(self, yaw_weight: float = 0.3, plain_yaw_weight: float = 0.0) -> "CandidateData":
+        """A copy whose labels ``dist`` are recomputed from the stored errors (``label_distance``)."""
+        if self.e_t is None:
+            raise GopiInputError("candidates", "no stored errors to relabel from (collected without references)")
+        from dataclasses import replace
+
+        d = label_distance(self.e_t, self.e_yaw, self.e_yaw_sym, yaw_weight, plain_yaw_weight).astype(np.float32)
+        return replace(self, dist=d)
 
     @classmethod
     def load(cls, path) -> "CandidateData":
@@ -164,16 +173,22 @@ def plot_history(history, path) -> Path:
 
 
 def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 40, seed: int = 0,
-               features: FeatureConfig = FeatureConfig(), progress: bool = True) -> dict:
+               features: FeatureConfig = FeatureConfig(), progress: bool = True,
+               plain_yaw_weight: float = 0.0) -> dict:
     """Fit the neural scorer and the gradient-boosting ranker, choose each one's heuristic blend and
     evaluate both (and the heuristic) on val, save them under out_dir with a training curve and
-    report.json; returns the report."""
+    report.json; returns the report. ``plain_yaw_weight`` > 0 relabels both splits with that share
+    of the plain (symmetry-ignoring) yaw error added (``label_distance``), before fitting and the
+    blend choice."""
     from .ranker import LearnedRanker
 
+    if plain_yaw_weight:
+        train, val = train.relabelled(plain_yaw_weight=plain_yaw_weight), val.relabelled(plain_yaw_weight=plain_yaw_weight)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = feature_names(features)
     report = {"n_train_cases": len(np.unique(train.groups)), "n_val_cases": len(np.unique(val.groups)),
+              "plain_yaw_weight": plain_yaw_weight, "features": list(names),
               "n_train_candidates": int(len(train.X)), "heuristic": selection_metrics(val.heur, val)}
     t0 = time.perf_counter()
     nn = CandidateScorer(epochs=epochs, seed=seed, feature_names=names).fit(

@@ -69,6 +69,60 @@ def test_pose_distance_symmetry():
     assert pose_distance(t, np.array([0.0, 2.0]), np.zeros(3), 0.0, symmetry=0)[1] == 0.0
 
 
+def test_plain_yaw_weight_breaks_the_symmetric_tie():
+    t = np.zeros((3, 3))
+    yaw = np.array([0.0, np.pi, np.pi / 2])
+    d = pose_distance(t, yaw, np.zeros(3), 0.0, symmetry=0, plain_yaw_weight=0.1)
+    np.testing.assert_allclose(d, [0.0, 0.1 * np.pi, 0.05 * np.pi])
+    d2 = pose_distance(t, yaw, np.zeros(3), 0.0, symmetry=2, plain_yaw_weight=0.1)
+    np.testing.assert_allclose(d2, [0.0, 0.1 * np.pi, 0.3 * np.pi / 2 + 0.05 * np.pi])
+
+
+def test_label_distance_matches_pose_distance():
+    from gopi_geo.bench.metrics import yaw_error
+    from gopi_geo.scorer.features import label_distance
+
+    rng = np.random.default_rng(0)
+    t, yaw = rng.normal(size=(20, 3)), rng.uniform(-np.pi, np.pi, 20)
+    ref_t, ref_yaw = np.array([0.2, -0.1, 0.0]), 0.7
+    for sym in (0, 1, 2):
+        e_t = np.linalg.norm(t - ref_t, axis=1)
+        e_y, e_ys = np.degrees(yaw_error(yaw, ref_yaw, 1)), np.degrees(yaw_error(yaw, ref_yaw, sym))
+        np.testing.assert_allclose(label_distance(e_t, e_y, e_ys, 0.3, 0.05),
+                                   pose_distance(t, yaw, ref_t, ref_yaw, sym, 0.3, 0.05), atol=1e-9)
+
+
+def test_old_ranker_json_loads_the_old_descriptor_columns(tmp_path, backed):
+    import json
+
+    from gopi_geo.scorer.features import DESCRIPTORS_V1
+    from gopi_geo.scorer.ranker import LearnedRanker
+
+    room, scene, prior, ref = backed
+    cs = _candidate_set(scene, prior, np.array([ref.t]), np.array([ref.yaw]))
+    old = FeatureConfig(k=16, descriptors=DESCRIPTORS_V1)
+    X, P = candidate_features(cs, old)
+    assert X.shape[1] == len(feature_names()) - 2  # without furniture_ahead / furniture_behind
+    m = CandidateScorer(hidden=8, epochs=1, seed=0).fit(np.repeat(X, 2, 0), np.repeat(P, 2, 0), np.zeros(2, int),
+                                                         np.array([0.0, 1.0]))
+    LearnedRanker(m, old).save(tmp_path / "r.pt")
+    meta = json.loads((tmp_path / "r.pt.json").read_text())
+    del meta["features"]["descriptors"]  # as written before the list was stored
+    (tmp_path / "r.pt.json").write_text(json.dumps(meta))
+    r = LearnedRanker.load(tmp_path / "r.pt")
+    assert r.features.descriptors == DESCRIPTORS_V1
+    assert r.score_candidates(cs).shape == (1,)
+
+
+def test_unknown_descriptor_is_a_clear_error(backed):
+    from gopi_geo.errors import GopiInputError
+
+    room, scene, prior, ref = backed
+    cs = _candidate_set(scene, prior, np.array([ref.t]), np.array([ref.yaw]))
+    with pytest.raises(GopiInputError, match="features.descriptors"):
+        candidate_features(cs, FeatureConfig(descriptors=("fit_iou", "no_such_thing")))
+
+
 def test_shipped_ranker_prefers_the_obvious_pose(backed):
     from gopi_geo.scorer.ranker import load_default_ranker
 
@@ -134,6 +188,9 @@ def test_fit_models_writes_both_rankers_with_their_blend(tmp_path):
     fc = FeatureConfig(k=16)
     train = collect(sorted((TINY / "train").iterdir())[:3], seed=0, features=fc, workers=1, progress=False)
     val = collect(sorted((TINY / "val").iterdir())[:2], seed=0, features=fc, workers=1, progress=False)
+    np.testing.assert_allclose(train.relabelled().dist, train.dist, atol=1e-5)  # the labels collect wrote
+    tied = train.relabelled(plain_yaw_weight=0.1)
+    np.testing.assert_allclose(tied.dist - train.dist, 0.1 * np.radians(train.e_yaw), atol=1e-5)
     rep = fit_models(train, val, tmp_path, epochs=2, seed=0, features=fc, progress=False)
     assert rep["best"] in ("nn", "gb")
     for name, file in (("nn", "scorer.pt"), ("gb", "gb_ranker.pkl")):
