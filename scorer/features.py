@@ -23,12 +23,13 @@ DESCRIPTOR_GROUPS = {
     "axes": ("axis_align", "faces_camera"),
     "free_space": ("ahead_free", "ahead_blocked", "ahead_unknown", "under_occupied", "hidden", "behind_structure",
                    "collision", "collides", "n_failed"),
-    "layout": ("cam_dist", "support_gap", "furniture_ahead", "furniture_behind"),
+    "layout": ("cam_dist", "support_gap", "furniture_ahead", "furniture_behind", "faces_nearest_furniture"),
 }
 DESCRIPTORS = tuple(n for g in DESCRIPTOR_GROUPS.values() for n in g)
-# the descriptor columns of rankers saved before furniture_ahead / furniture_behind existed (their
-# .json has no "descriptors" list): kept so those weights still load and score the same
-DESCRIPTORS_V1 = tuple(n for n in DESCRIPTORS if n not in ("furniture_ahead", "furniture_behind"))
+# the descriptor columns of rankers saved before the seat descriptors (furniture_ahead / _behind,
+# faces_nearest_furniture) existed (their .json has no "descriptors" list): kept so those weights
+# still load and score the same
+DESCRIPTORS_V1 = tuple(n for n in DESCRIPTORS if n not in ("furniture_ahead", "furniture_behind", "faces_nearest_furniture"))
 CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "chair", "office_chair", "armchair", "sofa",
               "coffee_table", "tv_stand", "dining_table", "round_table", "bookshelf", "cabinet", "ceiling_lamp",
               "floor_lamp")

@@ -257,6 +257,8 @@ class CandidateScorer:
         if self.net_ is None:
             raise GopiInputError("CandidateScorer", "not fitted: call fit() or load() first")
         X, P, _, _ = _check(X, P, None)
+        if X.shape[1] != len(self.mean_):
+            raise GopiInputError("X", f"the model was fitted on {len(self.mean_)} feature columns, got {X.shape[1]}")
         with torch.no_grad():
             x, p = self._tensors(X, P)
             return self.net_(x, p).numpy().astype(np.float64)
@@ -333,6 +335,8 @@ class GBRanker:
         if self.model_ is None:
             raise GopiInputError("GBRanker", "not fitted: call fit() or load() first")
         X, _, _, _ = _check(X, None, None)
+        if X.shape[1] != self.model_.n_features_in_:
+            raise GopiInputError("X", f"the model was fitted on {self.model_.n_features_in_} feature columns, got {X.shape[1]}")
         return self.model_.predict(X).astype(np.float64)
 
     def save(self, path) -> None:

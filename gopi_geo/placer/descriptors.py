@@ -92,3 +92,36 @@ def faces_camera(t: np.ndarray, yaw: np.ndarray, camera_center: np.ndarray) -> n
     v = np.asarray(camera_center)[:2] - np.asarray(t)[:, :2]
     v /= np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
     return v[:, 0] * np.cos(yaw) + v[:, 1] * np.sin(yaw)
+
+
+def furniture_bearing(bev, t: np.ndarray, k: int = 8, max_dist: float = 1.2, min_dist: float = 0.15):
+    """Direction to the nearest furniture seen around each footprint centre t (N, 3): the world yaw
+    (N,) of the mean unit vector to the ``k`` nearest OCCUPIED BEV cells between ``min_dist`` and
+    ``max_dist`` metres, and found (N,) bool (False where no such cell: yaw 0). A seat at a round or
+    rectangular table faces along this bearing."""
+    xy = np.asarray(t, np.float64)[:, :2]
+    occ = np.argwhere(bev.label == OCCUPIED)
+    yaw, found = np.zeros(len(xy)), np.zeros(len(xy), bool)
+    if len(occ) == 0 or len(xy) == 0:
+        return yaw, found
+    from scipy.spatial import cKDTree
+
+    C = bev.origin + (occ + 0.5) * bev.cell
+    # cells nearer than min_dist (at most ~30 of them at 5 cm) are skipped, so ask for more than k
+    q = min(k + int(np.ceil(np.pi * (min_dist / bev.cell + 1) ** 2)), len(C))
+    r, idx = cKDTree(C).query(xy, k=q, distance_upper_bound=max_dist)
+    r, idx = r.reshape(len(xy), q), idx.reshape(len(xy), q)
+    ok = np.isfinite(r) & (r >= min_dist)
+    ok &= np.cumsum(ok, 1) <= k
+    u = (C[np.where(ok, idx, 0)] - xy[:, None, :]) / np.where(ok, r, 1.0)[..., None]
+    v = (u * ok[..., None]).sum(1)
+    found = ok.any(1) & (np.hypot(v[:, 0], v[:, 1]) > 1e-9)
+    yaw = np.where(found, np.arctan2(v[:, 1], v[:, 0]), 0.0)
+    return yaw, found
+
+
+def faces_nearest_furniture(bev, t: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """cos of the angle (N,) between each candidate's front and ``furniture_bearing``; 0 where no
+    furniture is seen within reach."""
+    b, found = furniture_bearing(bev, t)
+    return np.where(found, np.cos(np.asarray(yaw) - b), 0.0)

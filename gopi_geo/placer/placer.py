@@ -62,6 +62,9 @@ class PlacerConfig:
     ``min_ceiling_height`` to ``max_ceiling_height`` above the floor (``ceiling_step``). The
     ``n_checked`` best (an equal share per coarse yaw direction) get the full checks; the ranking
     picks the result and ``k`` distinct alternatives (``alt_min_dist`` apart or ``alt_min_yaw``).
+    With ``seat_bearing_yaws``, a seat (``seat_categories``) also gets, at every refined translation,
+    the yaw facing the nearest furniture seen (``descriptors.furniture_bearing``: a chair at a round
+    table faces its centre, off the room axes) with one local grid around it.
     Before the checks, candidate yaws within ``axis_snap`` of a room axis are set onto it (0 = off):
     furniture stands mostly axis-aligned, and a few degrees off the axis is what pushes a corner of
     a wall-backed sofa into the wall.
@@ -82,6 +85,7 @@ class PlacerConfig:
     refine_n_yaw: int = 1
     n_checked: int = 96
     axis_snap: float = np.radians(5.0)
+    seat_bearing_yaws: bool = True
     mask_padding: float = 0.05
     mask_padding_px: float = 1.0
     min_ceiling_height: float = 2.2
@@ -210,6 +214,7 @@ def candidate_descriptors(geom: SceneGeometry, furn: FurnitureGeometry, prior: F
     }
     out.update(prof)
     out.update(D.furniture_front_back(geom.bev, t, yaw))
+    out["faces_nearest_furniture"] = D.faces_nearest_furniture(geom.bev, t, yaw)
     out["n_failed"] = sum((~checks[c].passed) * 1.0 for c in ("collision", "free_space", "support", "frustum", "walls"))
     return out
 
@@ -363,6 +368,16 @@ class Placer:
             sy = np.where(better, ry[best], sy)
             siou = np.maximum(siou, ri[best])
             step *= 0.5
+        if cfg.seat_bearing_yaws and furniture.category in cfg.seat_categories:
+            by, found = D.furniture_bearing(geom.bev, st)
+            if found.any():
+                bt, byw, _ = local_grid(st[found], by[found], cfg.refine_step, 1, cfg.refine_yaw_step,
+                                        cfg.refine_n_yaw)
+                if not free_z:
+                    bt[:, 2] = support_heights(geom, furn, bt[:, :2])
+                allT.append(bt)
+                allY.append(byw)
+                allI.append(projection_fit(geom, pts, bt, byw, mrect, eps)[0])
         T, Y, iou = np.concatenate(allT), np.concatenate(allY), np.concatenate(allI)
         n_generated += len(T) - n_generated
         tm["refine"] = time.perf_counter() - t1

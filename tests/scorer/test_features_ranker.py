@@ -102,7 +102,7 @@ def test_old_ranker_json_loads_the_old_descriptor_columns(tmp_path, backed):
     cs = _candidate_set(scene, prior, np.array([ref.t]), np.array([ref.yaw]))
     old = FeatureConfig(k=16, descriptors=DESCRIPTORS_V1)
     X, P = candidate_features(cs, old)
-    assert X.shape[1] == len(feature_names()) - 2  # without furniture_ahead / furniture_behind
+    assert X.shape[1] == len(feature_names()) - 3  # without the seat descriptors
     m = CandidateScorer(hidden=8, epochs=1, seed=0).fit(np.repeat(X, 2, 0), np.repeat(P, 2, 0), np.zeros(2, int),
                                                          np.array([0.0, 1.0]))
     LearnedRanker(m, old).save(tmp_path / "r.pt")
