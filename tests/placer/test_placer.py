@@ -146,3 +146,38 @@ def test_ranker_gets_the_placers_own_heuristic(backed_case, cabinet):
     Placer(cfg, ranker=rec).place(scene, cabinet, seed=0)
     np.testing.assert_array_equal(rec.heuristic, Placer(cfg).heuristic(rec.cs))
     assert not np.array_equal(rec.heuristic, Placer().heuristic(rec.cs))  # the configured weights, not the defaults
+
+
+def test_furniture_bearing_on_a_known_map():
+    from gopi_geo.geometry.walls import BEVMap, FREE, OCCUPIED
+    from gopi_geo.placer.descriptors import faces_nearest_furniture, furniture_bearing
+
+    label = np.full((40, 40), FREE, np.uint8)  # 0.1 m cells from (-2, -2)
+    label[25:30, 18:22] = OCCUPIED  # a table: x in [0.5, 1.0), y in [-0.2, 0.2)
+    bev = BEVMap(np.array([-2.0, -2.0]), 0.1, label, np.zeros(label.shape, np.float32))
+    t = np.array([[0.0, 0.0, 0.0], [0.75, -1.0, 0.0], [-1.5, 0.0, 0.0]])
+    yaw, found = furniture_bearing(bev, t)
+    np.testing.assert_array_equal(found, [True, True, False])  # the third is 2 m away
+    np.testing.assert_allclose(yaw[:2], [0.0, np.pi / 2], atol=1e-9)  # the nearest cells are symmetric
+    f = faces_nearest_furniture(bev, t[[0, 0, 0, 2]], np.array([0.0, np.pi / 2, np.pi, 0.0]))
+    np.testing.assert_allclose(f, [1.0, 0.0, -1.0, 0.0], atol=1e-9)
+
+
+def test_seat_gets_the_yaw_facing_the_table_off_the_room_axes():
+    from gopi_geo.placer import PlacerConfig
+
+    table = Box(Pose([1.2, 0.4, 0.0], np.radians(25.0)), (0.8, 0.8, 0.75))
+    a = np.radians(25.0)  # a table turned 25 deg off the room axes; the chair behind it (seen from the camera), facing it
+    chair = Pose([1.2 + 0.7 * np.cos(a), 0.4 + 0.7 * np.sin(a), 0.0], a + np.pi)
+    room, scene, ref = _case(chair, boxes=(table,), size=(0.45, 0.45, 0.9))
+    prior = furniture.from_mesh(box_mesh((0.45, 0.45, 0.9)), "chair", "floor", voxel_size=0.02)
+
+    def nearest_yaw_error(cfg):
+        cs = Placer(cfg).candidates(scene, prior, 0)
+        return np.degrees(np.abs(wrap_angle(cs.yaw - ref.yaw)).min()), cs
+
+    with_bearing, cs = nearest_yaw_error(PlacerConfig())
+    without, _ = nearest_yaw_error(PlacerConfig(seat_bearing_yaws=False))
+    assert with_bearing < 5.0 and without > 10.0, (with_bearing, without)
+    near = np.abs(wrap_angle(cs.yaw - ref.yaw)) < np.radians(5)
+    assert cs.desc["faces_nearest_furniture"][near].max() > 0.95  # and it knows it faces the table
