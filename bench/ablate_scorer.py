@@ -51,13 +51,14 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--limit", type=int, default=0, help="first N cases of the split (0 = all)")
     ap.add_argument("--n-train", type=int, default=0, help="train cases to use (0 = all cached)")
+    ap.add_argument("--plain-yaw-weight", type=float, default=0.1, help="label tie-break (as `train scorer`)")
     args = ap.parse_args(argv)
     cache = Path(args.cache)
     train = CandidateData.load(cache / "candidates_train.npz")
     if args.n_train:
         keep = train.groups < args.n_train
-        train = CandidateData(train.X[keep], train.P[keep], train.groups[keep], train.dist[keep], train.heur[keep],
-                              train.feasible[keep], train.cases[: args.n_train])
+        train = CandidateData(*(getattr(train, k)[keep] for k in ("X", "P", "groups", "dist", "heur", "feasible")),
+                              train.cases[: args.n_train], *(getattr(train, k)[keep] for k in ("e_t", "e_yaw", "e_yaw_sym")))
     val = CandidateData.load(cache / "candidates_val.npz")
     tpath = cache / f"candidates_{Path(args.data).name}_{args.split}{args.limit or ''}.npz"
     if tpath.is_file():
@@ -66,6 +67,12 @@ def main(argv=None):
         cases = list_cases(args.data, args.split)
         test = collect(cases[: args.limit] if args.limit else cases, 0, workers=args.workers)
         test.save(tpath)
+    # the labels the shipped scorer was trained with (the plain-yaw tie-break included)
+    train, val, test = (d.relabelled(plain_yaw_weight=args.plain_yaw_weight) for d in (train, val, test))
+    names = feature_names()
+    if train.X.shape[1] != len(names) or test.X.shape[1] != len(names):
+        raise SystemExit(f"cached candidates have {train.X.shape[1]} / {test.X.shape[1]} feature columns, "
+                         f"the current feature set {len(names)}: collect them again")
     rows = {"geo (heuristic)": selection_metrics(test.heur, test)}
     for group in ("none",) + tuple(DESCRIPTOR_GROUPS) + ("category", "size", "context"):
         tr, va, te = (_drop(d, group) for d in (train, val, test))

@@ -13,18 +13,19 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
     from gopi_geo.bench.compare import list_cases
     from gopi_geo.errors import GopiInputError
 
-    from .features import FeatureConfig
+    from .features import FeatureConfig, feature_names
     from .train import CandidateData, collect
 
     cases = list_cases(data, split)
     cases = cases[:n] if n else cases
     if not cases:
         raise GopiInputError("data", f"{data} has no cases in its {split} split")
+    features = features or FeatureConfig()
     if cache.is_file():
         cached = CandidateData.load(cache)
-        if len(cached.cases) == len(cases):
+        if len(cached.cases) == len(cases) and cached.X.shape[1] == len(feature_names(features)):
             return cached
-    out = collect(cases, seed, features or FeatureConfig(), workers=workers)
+    out = collect(cases, seed, features, workers=workers)
     out.save(cache)
     return out
 
@@ -37,7 +38,7 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
 @click.option("--epochs", default=40, show_default=True, type=click.IntRange(1))
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1))
 @click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--plain-yaw-weight", default=0.0, show_default=True, type=click.FloatRange(0.0),
+@click.option("--plain-yaw-weight", default=0.1, show_default=True, type=click.FloatRange(0.0),
               help="label share (per radian) of the yaw error that ignores the object's symmetry")
 @click.option("--install/--no-install", default=False,
               help="copy the better model into the package's shipped weights")
@@ -70,26 +71,35 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, plain_yaw
 @click.option("--n-val", default=0, show_default=True, type=click.IntRange(0), help="val cases to use (0 = all)")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1))
 @click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--plain-yaw-weight", default=0.1, show_default=True, type=click.FloatRange(0.0),
+              help="label share (per radian) of the yaw error that ignores the object's symmetry")
 @click.option("--install/--no-install", default=False,
               help="write the chosen blends into the shipped weights' .json files")
-def train_blend_cmd(data, out, n_val, workers, seed, install):
+def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
     """Choose the heuristic blend of the shipped rankers on DATA's val split (no retraining): each
     model's scores and the geo heuristic, both standardised per case, are added with weights
     0, 0.25, 0.5, 1 and 2, and the weight with the smallest mean distance of the pick is kept."""
     import json
+    from dataclasses import replace
 
+    from .features import DESCRIPTORS, feature_names
     from .ranker import DEFAULT_MODEL, GB_MODEL, LearnedRanker
     from .train import choose_blend
 
     rankers = {"default": (DEFAULT_MODEL, LearnedRanker.load(DEFAULT_MODEL)), "gb": (GB_MODEL, LearnedRanker.load(GB_MODEL))}
-    features = rankers["default"][1].features
-    if rankers["gb"][1].features != features:
-        raise click.UsageError("the shipped rankers use different feature configurations")
+    base = replace(rankers["default"][1].features, descriptors=DESCRIPTORS)
+    if any(replace(r.features, descriptors=DESCRIPTORS) != base for _, r in rankers.values()):
+        raise click.UsageError("the shipped rankers differ in their context or dropped groups")
+    # one collection with every descriptor; each ranker reads the columns it was trained on
     out.mkdir(parents=True, exist_ok=True)
-    val = _split_candidates(data, "val", n_val, out / "candidates_val.npz", seed, workers, features)
+    val = _split_candidates(data, "val", n_val, out / "candidates_val.npz", seed, workers, base)
+    if plain_yaw_weight:
+        val = val.relabelled(plain_yaw_weight=plain_yaw_weight)
+    names = feature_names(base)
     report = {}
     for name, (path, r) in rankers.items():
-        blend, table = choose_blend(r.model_scores(val.X, val.P), val)
+        cols = [names.index(c) for c in feature_names(r.features)]
+        blend, table = choose_blend(r.model_scores(val.X[:, cols], val.P), val)
         report[name] = {"weights": str(path), "heuristic_blend": blend, "blends": table}
         click.echo(f"{name}: heuristic_blend {blend} " + ", ".join(
             f"{b}: dist {m['mean_pick_dist']:.3f} trans {100 * m['trans@0.3']:.1f} yaw {100 * m['yaw@10']:.1f} "
