@@ -337,7 +337,17 @@ class GBRanker:
         X, _, _, _ = _check(X, None, None)
         if X.shape[1] != self.model_.n_features_in_:
             raise GopiInputError("X", f"the model was fitted on {self.model_.n_features_in_} feature columns, got {X.shape[1]}")
-        return self.model_.predict(X).astype(np.float64)
+        # one case's ~100 rows gain nothing from OpenMP threads, and on a busy machine their spin-waits
+        # cost up to seconds (measured: 3 ms median, 0.9 s max per call with the default threads)
+        if getattr(self, "_threads", None) is None:  # inspecting the loaded libraries is slow: once
+            from threadpoolctl import ThreadpoolController
+
+            self._threads = ThreadpoolController()
+        with self._threads.limit(limits=1, user_api="openmp"):
+            return self.model_.predict(X).astype(np.float64)
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k != "_threads"}  # process-local
 
     def save(self, path) -> None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)

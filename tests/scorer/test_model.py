@@ -58,8 +58,12 @@ def test_gb_ranker_fit_score_save_load(tmp_path):
     s = m.score(X)
     rand = np.random.default_rng(1).random(len(d))
     assert mean_top1_distance(s, d, g) < mean_top1_distance(rand, d, g)
-    m.save(tmp_path / "gb.pkl")
+    m.save(tmp_path / "gb.pkl")  # after scoring: the process-local thread controller is not pickled
     np.testing.assert_array_equal(GBRanker.load(tmp_path / "gb.pkl").score(X), s)
+    from gopi_geo.errors import GopiInputError
+
+    with pytest.raises(GopiInputError, match="feature columns"):
+        m.score(X[:, :-1])
 
 
 def test_unfitted_and_bad_shapes_raise():
