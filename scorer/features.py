@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from gopi_geo.errors import GopiInputError
-from gopi_geo.types import wrap_angle
 
 # the placer's descriptor names, grouped for the ablation study
 DESCRIPTOR_GROUPS = {
@@ -124,13 +123,11 @@ def pose_distance(t: np.ndarray, yaw: np.ndarray, ref_t: np.ndarray, ref_yaw: fl
     (radians) + plain_yaw_weight * yaw error ignoring the symmetry (radians). symmetry: 1 none, 2
     (180 degrees), 4 (90 degrees), 0 (rotationally symmetric). A small ``plain_yaw_weight`` breaks
     the tie between a symmetric object's equivalent yaws in favour of the reference's own."""
+    from gopi_geo.bench.metrics import yaw_error
+
     e_t = np.linalg.norm(np.asarray(t) - ref_t, axis=1)
-    plain = np.abs(wrap_angle(np.asarray(yaw, np.float64) - ref_yaw))
-    if symmetry == 0:
-        return e_t + plain_yaw_weight * plain
-    period = 2 * np.pi / symmetry
-    dy = np.abs((np.asarray(yaw) - ref_yaw + period / 2) % period - period / 2)
-    return e_t + yaw_weight * dy + plain_yaw_weight * plain
+    return label_distance(e_t, np.degrees(yaw_error(yaw, ref_yaw, 1)), np.degrees(yaw_error(yaw, ref_yaw, symmetry)),
+                          yaw_weight, plain_yaw_weight)
 
 
 def label_distance(e_t: np.ndarray, e_yaw_deg: np.ndarray, e_yaw_sym_deg: np.ndarray, yaw_weight: float = 0.3,

@@ -14,7 +14,7 @@ import numpy as np
 
 from gopi_geo.errors import GopiInputError
 
-from .features import FeatureConfig, candidate_features, feature_names, label_distance, pose_distance
+from .features import FeatureConfig, candidate_features, feature_names, label_distance
 from .model import CandidateScorer, GBRanker, mean_top1_distance, top1_hit_rate
 from .ranker import group_standardise
 
@@ -61,20 +61,18 @@ class CandidateData:
 
 def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureConfig()):
     """Candidates of one case with features and labels: (X, P, dist, heur, feasible)."""
-    from gopi_geo.bench.metrics import symmetry_order
+    from gopi_geo.bench.metrics import symmetry_order, yaw_error
     from gopi_geo.io import load_case, load_reference
     from gopi_geo.placer.placer import Placer, heuristic_score
-
-    from gopi_geo.bench.metrics import yaw_error
 
     case, ref = load_case(case_dir), load_reference(case_dir)
     cs = Placer().candidates(case.scene, case.furniture, seed)
     X, P = candidate_features(cs, features)
     sym = symmetry_order(case.furniture.category)
-    dist = pose_distance(cs.t, cs.yaw, ref.pose.t, ref.pose.yaw, sym)
     heur = heuristic_score(cs.desc, case.furniture.category)
     errors = (np.linalg.norm(cs.t - ref.pose.t, axis=1), np.degrees(yaw_error(cs.yaw, ref.pose.yaw, 1)),
               np.degrees(yaw_error(cs.yaw, ref.pose.yaw, sym)))
+    dist = label_distance(*errors)  # the same label as pose_distance, from the errors just computed
     return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.desc["n_failed"] == 0, errors
 
 
