@@ -30,16 +30,25 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
     return out
 
 
+# options that `train scorer` and `train blend` share
+_data_option = click.option("--data", required=True, type=click.Path(path_type=Path, exists=True), help="benchmark folder")
+_n_val_option = click.option("--n-val", default=0, show_default=True, type=click.IntRange(0),
+                             help="val cases to use (0 = all)")
+_workers_option = click.option("--workers", default=1, show_default=True, type=click.IntRange(1))
+_seed_option = click.option("--seed", default=0, show_default=True, type=int)
+_plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default=True, type=click.FloatRange(0.0),
+                                 help="label share (per radian) of the yaw error that ignores the object's symmetry")
+
+
 @click.command("scorer")
-@click.option("--data", required=True, type=click.Path(path_type=Path, exists=True), help="benchmark folder")
+@_data_option
 @click.option("--out", default=Path("runs/scorer"), show_default=True, type=click.Path(path_type=Path))
 @click.option("--n-train", default=0, show_default=True, type=click.IntRange(0), help="train cases to use (0 = all)")
-@click.option("--n-val", default=0, show_default=True, type=click.IntRange(0), help="val cases to use (0 = all)")
+@_n_val_option
 @click.option("--epochs", default=40, show_default=True, type=click.IntRange(1))
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1))
-@click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--plain-yaw-weight", default=0.1, show_default=True, type=click.FloatRange(0.0),
-              help="label share (per radian) of the yaw error that ignores the object's symmetry")
+@_workers_option
+@_seed_option
+@_plain_yaw_option
 @click.option("--install/--no-install", default=False,
               help="copy the better model into the package's shipped weights")
 def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, plain_yaw_weight, install):
@@ -66,13 +75,12 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, plain_yaw
 
 
 @click.command("blend")
-@click.option("--data", required=True, type=click.Path(path_type=Path, exists=True), help="benchmark folder")
+@_data_option
 @click.option("--out", default=Path("runs/blend"), show_default=True, type=click.Path(path_type=Path))
-@click.option("--n-val", default=0, show_default=True, type=click.IntRange(0), help="val cases to use (0 = all)")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1))
-@click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--plain-yaw-weight", default=0.1, show_default=True, type=click.FloatRange(0.0),
-              help="label share (per radian) of the yaw error that ignores the object's symmetry")
+@_n_val_option
+@_workers_option
+@_seed_option
+@_plain_yaw_option
 @click.option("--install/--no-install", default=False,
               help="write the chosen blends into the shipped weights' .json files")
 def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
