@@ -46,12 +46,13 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
 @click.option("--n-train", default=0, show_default=True, type=click.IntRange(0), help="train cases to use (0 = all)")
 @_n_val_option
 @click.option("--epochs", default=40, show_default=True, type=click.IntRange(1))
+@click.option("--hidden", default=128, show_default=True, type=click.IntRange(8), help="the neural scorer's layer width")
 @_workers_option
 @_seed_option
 @_plain_yaw_option
 @click.option("--install/--no-install", default=False,
               help="copy the better model into the package's shipped weights")
-def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, plain_yaw_weight, install):
+def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, workers, seed, plain_yaw_weight, install):
     """Train the candidate scorer (neural and gradient-boosting) on DATA's train split, early-stopping
     and selecting on its val split; writes models, training_curve.png and report.json to OUT."""
     import json
@@ -63,7 +64,7 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, workers, seed, plain_yaw
     out.mkdir(parents=True, exist_ok=True)
     sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers)
             for split, n in (("train", n_train), ("val", n_val))}
-    rep = fit_models(sets["train"], sets["val"], out, epochs, seed, plain_yaw_weight=plain_yaw_weight)
+    rep = fit_models(sets["train"], sets["val"], out, epochs, seed, plain_yaw_weight=plain_yaw_weight, hidden=hidden)
     click.echo(json.dumps(rep, indent=2))
     if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
         src = out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl")

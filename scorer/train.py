@@ -172,12 +172,12 @@ def plot_history(history, path) -> Path:
 
 def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 40, seed: int = 0,
                features: FeatureConfig = FeatureConfig(), progress: bool = True,
-               plain_yaw_weight: float = 0.1) -> dict:
+               plain_yaw_weight: float = 0.1, hidden: int = 128) -> dict:
     """Fit the neural scorer and the gradient-boosting ranker, choose each one's heuristic blend and
     evaluate both (and the heuristic) on val, save them under out_dir with a training curve and
     report.json; returns the report. ``plain_yaw_weight`` > 0 relabels both splits with that share
     of the plain (symmetry-ignoring) yaw error added (``label_distance``), before fitting and the
-    blend choice."""
+    blend choice. ``hidden`` is the neural scorer's layer width."""
     from .ranker import LearnedRanker
 
     if plain_yaw_weight:
@@ -186,10 +186,10 @@ def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 
     out.mkdir(parents=True, exist_ok=True)
     names = feature_names(features)
     report = {"n_train_cases": len(np.unique(train.groups)), "n_val_cases": len(np.unique(val.groups)),
-              "plain_yaw_weight": plain_yaw_weight, "features": list(names),
+              "plain_yaw_weight": plain_yaw_weight, "hidden": hidden, "features": list(names),
               "n_train_candidates": int(len(train.X)), "heuristic": selection_metrics(val.heur, val)}
     t0 = time.perf_counter()
-    nn = CandidateScorer(epochs=epochs, seed=seed, feature_names=names).fit(
+    nn = CandidateScorer(hidden=hidden, epochs=epochs, seed=seed, feature_names=names).fit(
         train.X, train.P, train.groups, train.dist, val.X, val.P, val.groups, val.dist, progress=progress)
     fit_s = time.perf_counter() - t0
     blend, blends = choose_blend(nn.score(val.X, val.P), val)

@@ -191,11 +191,12 @@ def test_fit_models_writes_both_rankers_with_their_blend(tmp_path):
     np.testing.assert_allclose(train.relabelled().dist, train.dist, atol=1e-5)  # the labels collect wrote
     tied = train.relabelled(plain_yaw_weight=0.1)
     np.testing.assert_allclose(tied.dist - train.dist, 0.1 * np.radians(train.e_yaw), atol=1e-5)
-    rep = fit_models(train, val, tmp_path, epochs=2, seed=0, features=fc, progress=False)
-    assert rep["best"] in ("nn", "gb")
+    rep = fit_models(train, val, tmp_path, epochs=2, seed=0, features=fc, progress=False, hidden=24)
+    assert rep["best"] in ("nn", "gb") and rep["hidden"] == 24
     for name, file in (("nn", "scorer.pt"), ("gb", "gb_ranker.pkl")):
         assert rep[name]["heuristic_blend"] in BLENDS
         r = LearnedRanker.load(tmp_path / file)
         assert r.heuristic_blend == rep[name]["heuristic_blend"] and r.features == fc
+    assert LearnedRanker.load(tmp_path / "scorer.pt").model.hidden == 24
     assert (tmp_path / "training_curve.png").is_file()
     assert json.loads((tmp_path / "report.json").read_text())["n_val_cases"] == 2
