@@ -53,8 +53,10 @@ def train():
 
 from .scorer.cli import train_blend_cmd as _train_blend  # noqa: E402
 from .scorer.cli import train_scorer_cmd as _train_scorer  # noqa: E402
+from .scorer.cli import train_select_cmd as _train_select  # noqa: E402
 train.add_command(_train_scorer)
 train.add_command(_train_blend)
+train.add_command(_train_select)
 
 
 @main.command()

@@ -1,5 +1,6 @@
-"""`gopi-geo train scorer` (collect candidates on a benchmark, train, compare, save) and `gopi-geo
-train blend` (choose the shipped rankers' heuristic blend on val)."""
+"""`gopi-geo train scorer` (collect candidates on a benchmark, train, compare, save), `gopi-geo
+train blend` (choose the shipped rankers' heuristic blend on val) and `gopi-geo train select`
+(compare trained rankers on one or more val splits)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -74,6 +75,28 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, workers, seed, p
             shutil.copy(str(a) + ".json", str(b) + ".json")
             click.echo(f"installed {a} as {b}")
 
+def _common_features(rankers):
+    """The one candidate collection (every descriptor) that serves all ``rankers`` (LearnedRanker
+    list); a usage error when they differ in their context or dropped groups."""
+    from dataclasses import replace
+
+    from .features import DESCRIPTORS
+
+    base = replace(rankers[0].features, descriptors=DESCRIPTORS)
+    if any(replace(r.features, descriptors=DESCRIPTORS) != base for r in rankers):
+        raise click.UsageError("the rankers differ in their context or dropped groups")
+    return base
+
+
+def _model_scores(ranker, data, base):
+    """(N,) raw model scores of ``ranker`` on candidates collected with ``base`` features: each ranker
+    reads the descriptor columns it was trained on."""
+    from .features import feature_names
+
+    names = feature_names(base)
+    cols = [names.index(c) for c in feature_names(ranker.features)]
+    return ranker.model_scores(data.X[:, cols], data.P)
+
 
 @click.command("blend")
 @_data_option
@@ -89,26 +112,19 @@ def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
     model's scores and the geo heuristic, both standardised per case, are added with weights
     0, 0.25, 0.5, 1 and 2, and the weight with the smallest mean distance of the pick is kept."""
     import json
-    from dataclasses import replace
 
-    from .features import DESCRIPTORS, feature_names
     from .ranker import DEFAULT_MODEL, GB_MODEL, LearnedRanker
     from .train import choose_blend
 
     rankers = {"default": (DEFAULT_MODEL, LearnedRanker.load(DEFAULT_MODEL)), "gb": (GB_MODEL, LearnedRanker.load(GB_MODEL))}
-    base = replace(rankers["default"][1].features, descriptors=DESCRIPTORS)
-    if any(replace(r.features, descriptors=DESCRIPTORS) != base for _, r in rankers.values()):
-        raise click.UsageError("the shipped rankers differ in their context or dropped groups")
-    # one collection with every descriptor; each ranker reads the columns it was trained on
+    base = _common_features([r for _, r in rankers.values()])
     out.mkdir(parents=True, exist_ok=True)
     val = _split_candidates(data, "val", n_val, out / "candidates_val.npz", seed, workers, base)
     if plain_yaw_weight:
         val = val.relabelled(plain_yaw_weight=plain_yaw_weight)
-    names = feature_names(base)
     report = {}
     for name, (path, r) in rankers.items():
-        cols = [names.index(c) for c in feature_names(r.features)]
-        blend, table = choose_blend(r.model_scores(val.X[:, cols], val.P), val)
+        blend, table = choose_blend(_model_scores(r, val, base), val)
         report[name] = {"weights": str(path), "heuristic_blend": blend, "blends": table}
         click.echo(f"{name}: heuristic_blend {blend} " + ", ".join(
             f"{b}: dist {m['mean_pick_dist']:.3f} trans {100 * m['trans@0.3']:.1f} yaw {100 * m['yaw@10']:.1f} "
@@ -120,3 +136,51 @@ def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
             meta_path.write_text(json.dumps(meta, indent=2))
             click.echo(f"installed heuristic_blend {blend} in {meta_path}")
     (out / "report.json").write_text(json.dumps(report, indent=2))
+
+
+@click.command("select")
+@click.argument("rankers", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True, dir_okay=False))
+@click.option("--data", "datas", multiple=True, required=True, type=click.Path(path_type=Path, exists=True),
+              help="benchmark folder whose val split is used (repeat for several)")
+@click.option("--out", default=Path("runs/select"), show_default=True, type=click.Path(path_type=Path))
+@_n_val_option
+@_workers_option
+@_seed_option
+@_plain_yaw_option
+def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight):
+    """Compare trained RANKERS (scorer.pt / gb_ranker.pkl files, each with its own heuristic blend) on
+    the val splits of one or more benchmarks: Trans@0.3 m / Yaw@10 deg / YawSym@10 deg of the picks per
+    split and the mean label distance of the pick over all their cases. The ranker with the smallest
+    mean distance is the one to ship (the rule the shipped weights were chosen by)."""
+    import json
+
+    import numpy as np
+
+    from .ranker import LearnedRanker, group_standardise
+    from .train import selection_metrics
+
+    loaded = [LearnedRanker.load(p) for p in rankers]
+    base = _common_features(loaded)
+    out.mkdir(parents=True, exist_ok=True)
+    vals = {}
+    for i, d in enumerate(datas):
+        v = _split_candidates(d, "val", n_val, out / f"candidates_val_{i}_{d.name}.npz", seed, workers, base)
+        label = str(d) if datas.count(d) == 1 else f"{d} ({i})"
+        vals[label] = v.relabelled(plain_yaw_weight=plain_yaw_weight) if plain_yaw_weight else v
+    report = {"data": list(vals), "rankers": {}}
+    for path, r in zip(rankers, loaded):
+        per = {}
+        for name, v in vals.items():
+            s = group_standardise(_model_scores(r, v, base), v.groups)
+            if r.heuristic_blend:
+                s = s + r.heuristic_blend * group_standardise(v.heur, v.groups)
+            per[name] = selection_metrics(s, v) | {"n_cases": len(v.cases)}
+        n = sum(m["n_cases"] for m in per.values())
+        dist = sum(m["mean_pick_dist"] * m["n_cases"] for m in per.values()) / n
+        report["rankers"][str(path)] = {"heuristic_blend": r.heuristic_blend, "mean_pick_dist": dist, "splits": per}
+        click.echo(f"{path}: blend {r.heuristic_blend}, mean pick distance {dist:.4f} over {n} cases; " + "; ".join(
+            f"{Path(k).name} {100 * m['trans@0.3']:.1f} / {100 * m['yaw@10']:.1f} / {100 * m['yaw_sym@10']:.1f}"
+            for k, m in per.items()))
+    report["best"] = min(report["rankers"], key=lambda k: report["rankers"][k]["mean_pick_dist"])
+    click.echo(f"best: {report['best']}")
+    (out / "report.json").write_text(json.dumps(report, indent=2, default=lambda x: np.asarray(x).tolist()))

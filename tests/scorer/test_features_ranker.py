@@ -179,6 +179,27 @@ def test_train_blend_cli_without_val_cases_is_a_clear_error(tmp_path):
     assert "no cases in its val split" in res.output
 
 
+def test_train_select_cli_pools_the_val_splits_and_names_the_best(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from gopi_geo.cli import main
+    from gopi_geo.scorer.ranker import DEFAULT_MODEL, GB_MODEL
+
+    res = CliRunner().invoke(main, ["train", "select", str(DEFAULT_MODEL), str(GB_MODEL), "--data", str(TINY),
+                                    "--data", str(TINY), "--n-val", "2", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    rep = json.loads((tmp_path / "report.json").read_text())
+    assert len(list(tmp_path.glob("candidates_val_*.npz"))) == 2
+    for r in rep["rankers"].values():
+        a, b = r["splits"].values()  # the same split twice: same picks, pooled = either
+        assert a == b and a["n_cases"] == 2
+        assert abs(r["mean_pick_dist"] - a["mean_pick_dist"]) < 1e-9
+    assert rep["best"] == min(rep["rankers"], key=lambda k: rep["rankers"][k]["mean_pick_dist"])
+    assert f"best: {rep['best']}" in res.output
+
+
 def test_fit_models_writes_both_rankers_with_their_blend(tmp_path):
     import json
 
