@@ -47,7 +47,8 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
 @click.option("--n-train", default=0, show_default=True, type=click.IntRange(0), help="train cases to use (0 = all)")
 @_n_val_option
 @click.option("--epochs", default=40, show_default=True, type=click.IntRange(1))
-@click.option("--hidden", default=128, show_default=True, type=click.IntRange(8), help="the neural scorer's layer width")
+@click.option("--hidden", default=256, show_default=True, type=click.IntRange(8),
+              help="the neural scorer's layer width (the shipped one: 256)")
 @_workers_option
 @_seed_option
 @_plain_yaw_option

@@ -172,7 +172,7 @@ def plot_history(history, path) -> Path:
 
 def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 40, seed: int = 0,
                features: FeatureConfig = FeatureConfig(), progress: bool = True,
-               plain_yaw_weight: float = 0.1, hidden: int = 128) -> dict:
+               plain_yaw_weight: float = 0.1, hidden: int = 256) -> dict:
     """Fit the neural scorer and the gradient-boosting ranker, choose each one's heuristic blend and
     evaluate both (and the heuristic) on val, save them under out_dir with a training curve and
     report.json; returns the report. ``plain_yaw_weight`` > 0 relabels both splits with that share
