@@ -155,10 +155,8 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
     mean distance is the one to ship (the rule the shipped weights were chosen by)."""
     import json
 
-    import numpy as np
-
-    from .ranker import LearnedRanker, group_standardise
-    from .train import selection_metrics
+    from .ranker import LearnedRanker
+    from .train import choose_blend
 
     loaded = [LearnedRanker.load(p) for p in rankers]
     base = _common_features(loaded)
@@ -171,11 +169,9 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
     report = {"data": list(vals), "rankers": {}}
     for path, r in zip(rankers, loaded):
         per = {}
-        for name, v in vals.items():
-            s = group_standardise(_model_scores(r, v, base), v.groups)
-            if r.heuristic_blend:
-                s = s + r.heuristic_blend * group_standardise(v.heur, v.groups)
-            per[name] = selection_metrics(s, v) | {"n_cases": len(v.cases)}
+        for name, v in vals.items():  # the selection metrics at the ranker's own blend
+            _, table = choose_blend(_model_scores(r, v, base), v, blends=(r.heuristic_blend,))
+            per[name] = table[r.heuristic_blend] | {"n_cases": len(v.cases)}
         n = sum(m["n_cases"] for m in per.values())
         dist = sum(m["mean_pick_dist"] * m["n_cases"] for m in per.values()) / n
         report["rankers"][str(path)] = {"heuristic_blend": r.heuristic_blend, "mean_pick_dist": dist, "splits": per}
@@ -184,4 +180,4 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
             for k, m in per.items()))
     report["best"] = min(report["rankers"], key=lambda k: report["rankers"][k]["mean_pick_dist"])
     click.echo(f"best: {report['best']}")
-    (out / "report.json").write_text(json.dumps(report, indent=2, default=lambda x: np.asarray(x).tolist()))
+    (out / "report.json").write_text(json.dumps(report, indent=2))
