@@ -24,7 +24,8 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
     features = features or FeatureConfig()
     if cache.is_file():
         cached = CandidateData.load(cache)
-        if len(cached.cases) == len(cases) and cached.X.shape[1] == len(feature_names(features)):
+        if len(cached.cases) == len(cases) and cached.X.shape[1] == len(feature_names(features)) \
+                and cached.P.shape[1:] == (features.n_points, features.channels):
             return cached
     out = collect(cases, seed, features, workers=workers)
     out.save(cache)
@@ -49,24 +50,29 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
 @click.option("--epochs", default=40, show_default=True, type=click.IntRange(1))
 @click.option("--hidden", default=256, show_default=True, type=click.IntRange(8),
               help="the neural scorer's layer width (the shipped one: 256)")
+@click.option("--wide-context", default=0, show_default=True, type=click.IntRange(0),
+              help="points of the wide room context (0 = the local context only)")
 @_workers_option
 @_seed_option
 @_plain_yaw_option
 @click.option("--install/--no-install", default=False,
               help="copy the better model into the package's shipped weights")
-def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, workers, seed, plain_yaw_weight, install):
+def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, workers, seed, plain_yaw_weight, install):
     """Train the candidate scorer (neural and gradient-boosting) on DATA's train split, early-stopping
     and selecting on its val split; writes models, training_curve.png and report.json to OUT."""
     import json
     import shutil
 
+    from .features import FeatureConfig
     from .ranker import DEFAULT_MODEL, GB_MODEL
     from .train import fit_models
 
+    features = FeatureConfig(wide_k=wide_context)
     out.mkdir(parents=True, exist_ok=True)
-    sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers)
+    sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers, features)
             for split, n in (("train", n_train), ("val", n_val))}
-    rep = fit_models(sets["train"], sets["val"], out, epochs, seed, plain_yaw_weight=plain_yaw_weight, hidden=hidden)
+    rep = fit_models(sets["train"], sets["val"], out, epochs, seed, features, plain_yaw_weight=plain_yaw_weight,
+                     hidden=hidden)
     click.echo(json.dumps(rep, indent=2))
     if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
         src = out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl")
@@ -77,26 +83,36 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, workers, seed, p
             click.echo(f"installed {a} as {b}")
 
 def _common_features(rankers):
-    """The one candidate collection (every descriptor) that serves all ``rankers`` (LearnedRanker
-    list); a usage error when they differ in their context or dropped groups."""
+    """The one candidate collection (every descriptor, the widest context) that serves all
+    ``rankers`` (LearnedRanker list); a usage error when they differ in their local context, wide
+    context or dropped groups."""
     from dataclasses import replace
 
     from .features import DESCRIPTORS
 
-    base = replace(rankers[0].features, descriptors=DESCRIPTORS)
-    if any(replace(r.features, descriptors=DESCRIPTORS) != base for r in rankers):
-        raise click.UsageError("the rankers differ in their context or dropped groups")
+    wide = max((r.features for r in rankers), key=lambda f: f.wide_k)
+    base = replace(rankers[0].features, descriptors=DESCRIPTORS, wide_k=wide.wide_k, wide_radius=wide.wide_radius,
+                   wide_voxel=wide.wide_voxel, wide_pool=wide.wide_pool)
+    for r in rankers:
+        f = replace(r.features, descriptors=DESCRIPTORS)
+        if f.wide_k:
+            ok = f == base
+        else:
+            ok = replace(f, wide_k=base.wide_k, wide_radius=base.wide_radius, wide_voxel=base.wide_voxel,
+                         wide_pool=base.wide_pool) == base
+        if not ok:
+            raise click.UsageError("the rankers differ in their context or dropped groups")
     return base
 
 
 def _model_scores(ranker, data, base):
     """(N,) raw model scores of ``ranker`` on candidates collected with ``base`` features: each ranker
-    reads the descriptor columns it was trained on."""
-    from .features import feature_names
+    reads the descriptor columns and context points it was trained on."""
+    from .features import context_view, feature_names
 
     names = feature_names(base)
     cols = [names.index(c) for c in feature_names(ranker.features)]
-    return ranker.model_scores(data.X[:, cols], data.P)
+    return ranker.model_scores(data.X[:, cols], context_view(data.P, base, ranker.features))
 
 
 @click.command("blend")

@@ -5,7 +5,10 @@ coverage, wall distances behind / in front / to the sides, room-axis alignment, 
 collision and free-space measures, distance to the camera), the object's size and height above the
 floor, and a category one-hot. Local context (N, K, 4): the K scene points nearest to the
 candidate in xy within ``radius`` metres, in the candidate's frame (x forward, y left, z up from the
-floor), scaled by 1 / radius, with a 4th channel 1 for real points and 0 for padding.
+floor), scaled by 1 / radius, with a 4th channel 1 for real points and 0 for padding. With
+``wide_k`` > 0 a coarser, wider view of the room is appended: (N, K + wide_k, 5), whose extra rows
+are ``wide_k`` points spread evenly by distance rank over the ``wide_pool`` nearest of a
+``wide_voxel`` grid within ``wide_radius`` (so they reach walls and furniture metres away), scaled by 1 / wide_radius, and whose 5th channel is 1 on those rows.
 """
 from __future__ import annotations
 
@@ -39,13 +42,28 @@ class FeatureConfig:
     """radius (metres) and k (points) of the local context; context_voxel: scene point grid (metres)
     used for the context; drop: descriptor groups to zero out (for ablations), "category", "size",
     "context" are accepted too; descriptors: the placer descriptors used as columns, in order (a
-    ranker keeps the list it was trained with)."""
+    ranker keeps the list it was trained with); wide_k (points, 0 = none), wide_radius (metres),
+    wide_voxel (metres), wide_pool (points): the wide room context (module docstring)."""
 
     radius: float = 1.5
     k: int = 64
     context_voxel: float = 0.08
     drop: tuple = ()
     descriptors: tuple = DESCRIPTORS
+    wide_k: int = 0
+    wide_radius: float = 4.0
+    wide_voxel: float = 0.25
+    wide_pool: int = 512
+
+    @property
+    def channels(self) -> int:
+        """Channels C of the context points: 4, or 5 with the wide context."""
+        return 5 if self.wide_k else 4
+
+    @property
+    def n_points(self) -> int:
+        """Rows K (+ wide_k) of the context points."""
+        return self.k + self.wide_k
 
 
 def feature_names(config: FeatureConfig = FeatureConfig()) -> tuple:
@@ -81,35 +99,67 @@ def descriptor_matrix(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray
     return np.nan_to_num(X, nan=0.0, posinf=10.0, neginf=-10.0).astype(np.float32)
 
 
-def local_context(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
-    """(N, K, 4) float32 local scene points around each candidate, in the candidate's frame."""
+def _points_in_frame(cs, P: np.ndarray, k: int, radius: float, pool: int = 0) -> np.ndarray:
+    """(N, k, 4): the k scene points P (M, 3) nearest in xy to each candidate within ``radius`` (pool >
+    k: k points spread evenly, by distance rank, over the ``pool`` nearest), in the candidate's frame
+    scaled by 1 / radius, 4th channel 1 for real points; zeros where there are none."""
     from scipy.spatial import cKDTree
 
-    from gopi_geo.geometry.voxel import voxel_downsample
-
-    n, K, R = len(cs.t), config.k, config.radius
-    out = np.zeros((n, K, 4), np.float32)
-    if "context" in config.drop:
-        return out
-    P, _ = voxel_downsample(cs.geom.points, config.context_voxel)
-    if len(P) == 0:
+    n = len(cs.t)
+    out = np.zeros((n, k, 4), np.float32)
+    if len(P) == 0 or k == 0:
         return out
     tree = cKDTree(P[:, :2])
-    d, idx = tree.query(cs.t[:, :2], k=min(K, len(P)), distance_upper_bound=R)
-    d = d.reshape(n, -1)
-    idx = idx.reshape(n, -1)
+    d, idx = tree.query(cs.t[:, :2], k=min(max(k, pool), len(P)), distance_upper_bound=radius)
+    d, idx = d.reshape(n, -1), idx.reshape(n, -1)
+    if pool > k:  # the query sorts by distance: rank j * count / k for j < k reaches the farthest in range
+        count = np.isfinite(d).sum(1, keepdims=True)
+        rank = (np.arange(k)[None, :] * count) // k
+        d, idx = np.take_along_axis(d, rank, 1), np.take_along_axis(idx, rank, 1)
+        d[count[:, 0] == 0] = np.inf
     ok = np.isfinite(d)
-    Q = P[np.where(ok, idx, 0)]  # (N, k, 3)
+    Q = P[np.where(ok, idx, 0)]  # (N, k', 3)
     rel = Q - cs.t[:, None, :]
     c, s = np.cos(cs.yaw)[:, None], np.sin(cs.yaw)[:, None]
     floor = cs.geom.support.floor_z(cs.t[:, :2])[:, None]
-    k = rel.shape[1]
-    out[:, :k, 0] = (c * rel[..., 0] + s * rel[..., 1]) / R
-    out[:, :k, 1] = (-s * rel[..., 0] + c * rel[..., 1]) / R
-    out[:, :k, 2] = (Q[..., 2] - floor) / R
-    out[:, :k, 3] = 1.0
-    out[:, :k][~ok] = 0.0
+    m = rel.shape[1]
+    out[:, :m, 0] = (c * rel[..., 0] + s * rel[..., 1]) / radius
+    out[:, :m, 1] = (-s * rel[..., 0] + c * rel[..., 1]) / radius
+    out[:, :m, 2] = (Q[..., 2] - floor) / radius
+    out[:, :m, 3] = 1.0
+    out[:, :m][~ok] = 0.0
     return out
+
+
+def local_context(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
+    """(N, K, 4) float32 local scene points around each candidate, in the candidate's frame; (N, K +
+    wide_k, 5) with the wide room context appended (module docstring)."""
+    from gopi_geo.geometry.voxel import voxel_downsample
+
+    n = len(cs.t)
+    out = np.zeros((n, config.n_points, config.channels), np.float32)
+    if "context" in config.drop:
+        return out
+    out[:, :config.k, :4] = _points_in_frame(cs, voxel_downsample(cs.geom.points, config.context_voxel)[0],
+                                             config.k, config.radius)
+    if config.wide_k:
+        wide = _points_in_frame(cs, voxel_downsample(cs.geom.points, config.wide_voxel)[0], config.wide_k,
+                                config.wide_radius, config.wide_pool)
+        out[:, config.k:, :4] = wide
+        out[:, config.k:, 4] = wide[..., 3]
+    return out
+
+
+def context_view(P: np.ndarray, have: FeatureConfig, want: FeatureConfig) -> np.ndarray:
+    """The context points (N, want.n_points, want.channels) of ``want`` out of P (N, K, C) collected
+    with ``have``: a ranker without the wide context reads a wide collection's local rows. A
+    GopiInputError when ``have`` does not hold ``want``'s context."""
+    same_local = (have.k, have.radius, have.context_voxel) == (want.k, want.radius, want.context_voxel)
+    same_wide = not want.wide_k or (have.wide_k, have.wide_radius, have.wide_voxel, have.wide_pool) == (
+        want.wide_k, want.wide_radius, want.wide_voxel, want.wide_pool)
+    if not (same_local and same_wide) or P.shape[1:] != (have.n_points, have.channels):
+        raise GopiInputError("features", f"context points {P.shape[1:]} collected with {have} do not hold {want}'s")
+    return P[:, :want.n_points, :want.channels]
 
 
 def candidate_features(cs, config: FeatureConfig = FeatureConfig()) -> tuple[np.ndarray, np.ndarray]:

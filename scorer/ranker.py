@@ -49,7 +49,8 @@ class LearnedRanker:
         self.heuristic_blend = heuristic_blend
 
     def model_scores(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
-        """(N,) raw model scores of features X (N, D) and context points P (N, K, 3), no blend."""
+        """(N,) raw model scores of features X (N, D) and context points P (N, K, C) (``self.features``
+        layout; ``features.context_view`` reads it out of a wider collection), no blend."""
         return self.model.score(X, P if isinstance(self.model, CandidateScorer) and self.model.use_points else None)
 
     def score_candidates(self, cs, heuristic: np.ndarray | None = None) -> np.ndarray:
@@ -71,7 +72,11 @@ class LearnedRanker:
         meta = {"model": type(self.model).__name__, "features": {"radius": self.features.radius, "k": self.features.k,
                                                                   "context_voxel": self.features.context_voxel,
                                                                   "drop": list(self.features.drop),
-                                                                  "descriptors": list(self.features.descriptors)},
+                                                                  "descriptors": list(self.features.descriptors),
+                                                                  "wide_k": self.features.wide_k,
+                                                                  "wide_radius": self.features.wide_radius,
+                                                                  "wide_voxel": self.features.wide_voxel,
+                                                                  "wide_pool": self.features.wide_pool},
                 "heuristic_blend": self.heuristic_blend}
         Path(str(path) + ".json").write_text(json.dumps(meta, indent=2))
 
@@ -89,7 +94,8 @@ class LearnedRanker:
             raise GopiInputError(str(meta_path), f"unknown model kind {meta.get('model')!r}")
         f = meta.get("features", {})
         fc = FeatureConfig(f.get("radius", 1.5), f.get("k", 64), f.get("context_voxel", 0.08), tuple(f.get("drop", ())),
-                           tuple(f.get("descriptors", DESCRIPTORS_V1)))
+                           tuple(f.get("descriptors", DESCRIPTORS_V1)), int(f.get("wide_k", 0)),
+                           float(f.get("wide_radius", 4.0)), float(f.get("wide_voxel", 0.25)), int(f.get("wide_pool", 512)))
         return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
 
 

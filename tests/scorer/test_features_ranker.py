@@ -221,3 +221,62 @@ def test_fit_models_writes_both_rankers_with_their_blend(tmp_path):
     assert LearnedRanker.load(tmp_path / "scorer.pt").model.hidden == 24
     assert (tmp_path / "training_curve.png").is_file()
     assert json.loads((tmp_path / "report.json").read_text())["n_val_cases"] == 2
+
+
+def test_wide_context_reaches_the_room_and_keeps_the_local_rows(backed):
+    from gopi_geo.scorer.features import context_view
+    from gopi_geo.errors import GopiInputError
+
+    room, scene, prior, ref = backed
+    cs = _candidate_set(scene, prior, np.array([ref.t, ref.t]), np.array([ref.yaw, ref.yaw + np.pi]))
+    local, wide = FeatureConfig(k=32), FeatureConfig(k=32, wide_k=48)
+    _, P0 = candidate_features(cs, local)
+    _, P = candidate_features(cs, wide)
+    assert P.shape == (2, 80, 5) and wide.n_points == 80 and wide.channels == 5
+    np.testing.assert_array_equal(P[:, :32, :4], P0)  # the local rows are the plain context
+    assert (P[:, :32, 4] == 0).all() and (P[:, 32:, 4] == P[:, 32:, 3]).all() and P[:, 32:, 3].all()
+    fwd = P[0, 32:, 0] * wide.wide_radius  # metres ahead of the reference pose
+    # the back wall is 0.25 m behind the cabinet's centre: nothing lies further back than it plus a
+    # wide voxel; the room ahead is seen beyond the local radius
+    assert fwd.min() >= -(SIZE[0] / 2 + wide.wide_voxel) and fwd.max() > local.radius
+    assert (np.hypot(P[0, 32:, 0], P[0, 32:, 1]) <= 1.0 + 1e-6).all()
+    np.testing.assert_allclose(P[1, 32:, :2], -P[0, 32:, :2], atol=1e-5)
+    np.testing.assert_array_equal(context_view(P, wide, local), P0)
+    with pytest.raises(GopiInputError, match="features"):
+        context_view(P0, local, wide)
+
+
+def test_ranker_with_wide_context_round_trips(tmp_path, backed):
+    from gopi_geo.scorer.ranker import LearnedRanker
+
+    room, scene, prior, ref = backed
+    cs = _candidate_set(scene, prior, np.array([ref.t, ref.t]), np.array([ref.yaw, ref.yaw + np.pi]))
+    fc = FeatureConfig(k=16, wide_k=8, wide_radius=3.0, wide_pool=64)
+    X, P = candidate_features(cs, fc)
+    m = CandidateScorer(hidden=8, epochs=2, seed=0).fit(X, P, np.zeros(2, int), np.array([0.0, 1.0]))
+    LearnedRanker(m, fc).save(tmp_path / "w.pt")
+    r = LearnedRanker.load(tmp_path / "w.pt")
+    assert r.features == fc
+    np.testing.assert_array_equal(r.score_candidates(cs), m.score(X, P))
+
+
+def test_train_select_cli_serves_a_local_and_a_wide_ranker_from_one_collection(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from gopi_geo.cli import main
+    from gopi_geo.scorer.ranker import DEFAULT_MODEL, LearnedRanker
+    from gopi_geo.scorer.train import CandidateData, collect
+
+    fc = FeatureConfig(wide_k=8, wide_pool=64)  # the shipped scorer's local context plus a wide one
+    data = collect(sorted((TINY / "train").iterdir())[:2], seed=0, features=fc, workers=1, progress=False)
+    m = CandidateScorer(hidden=8, epochs=1, seed=0).fit(data.X, data.P, data.groups, data.dist)
+    LearnedRanker(m, fc).save(tmp_path / "wide.pt")
+    res = CliRunner().invoke(main, ["train", "select", str(DEFAULT_MODEL), str(tmp_path / "wide.pt"), "--data",
+                                    str(TINY), "--n-val", "2", "--out", str(tmp_path / "sel")])
+    assert res.exit_code == 0, res.output
+    rep = json.loads((tmp_path / "sel" / "report.json").read_text())
+    assert len(rep["rankers"]) == 2
+    (cache,) = (tmp_path / "sel").glob("candidates_val_*.npz")
+    assert CandidateData.load(cache).P.shape[1:] == (fc.n_points, 5)
