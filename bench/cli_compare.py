@@ -37,9 +37,11 @@ def compare_cmd(data, split, methods, out, workers, timeout_s, seed, limit, no_p
 @click.argument("reports", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True))
 @click.option("--out", type=click.Path(path_type=Path), required=True, help="Report folder to write.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG curves.")
-def merge_cmd(reports, out, no_plots):
+@click.option("--methods", default="", help="Comma-separated methods to keep (default: all of them).")
+def merge_cmd(reports, out, no_plots, methods):
     """Merge REPORTS (compare runs of other methods on the same split) into one table and plots."""
     from .compare import merge
 
-    res = merge(reports, out, plots=not no_plots)
+    keep = tuple(m.strip() for m in methods.split(",") if m.strip()) or None
+    res = merge(reports, out, plots=not no_plots, methods=keep)
     click.echo(f"merged {', '.join(res['methods'])} -> {Path(out) / 'table.md'}")

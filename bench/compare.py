@@ -360,13 +360,20 @@ def compare(data, split: str, methods, out, cfg: CompareConfig = CompareConfig()
     return results
 
 
-def merge(reports, out, plots: bool = True) -> dict:
+def merge(reports, out, plots: bool = True, methods=None) -> dict:
     """Combine the results.json of several ``compare`` runs on the same split (different methods)
-    into one report in ``out`` (results.json, table.md, plots); placements stay where they are."""
+    into one report in ``out`` (results.json, table.md, plots); placements stay where they are.
+    ``methods``: the method names to keep (None = all), e.g. to drop a run's superseded method."""
     reports = [Path(r) for r in reports]
     parts = [json.loads((r / "results.json").read_text()) for r in reports]
     if len({(p["data"], p["split"], p["n_cases"]) for p in parts}) != 1:
         raise GopiInputError("reports", "they were run on different data, splits or case counts")
+    if methods is not None:
+        found = {m for p in parts for m in p["methods"]}
+        if set(methods) - found:
+            raise GopiInputError("methods", f"{sorted(set(methods) - found)} are in none of the reports ({sorted(found)})")
+        parts = [dict(p, methods=[m for m in p["methods"] if m in methods],
+                      records=[r for r in p["records"] if r["method"] in methods]) for p in parts]
     records = [rec for p in parts for rec in p["records"]]
     methods = [m for p in parts for m in p["methods"]]
     if len(set(methods)) != len(methods):

@@ -50,8 +50,8 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
 @click.option("--epochs", default=40, show_default=True, type=click.IntRange(1))
 @click.option("--hidden", default=256, show_default=True, type=click.IntRange(8),
               help="the neural scorer's layer width (the shipped one: 256)")
-@click.option("--wide-context", default=0, show_default=True, type=click.IntRange(0),
-              help="points of the wide room context (0 = the local context only)")
+@click.option("--wide-context", default=64, show_default=True, type=click.IntRange(0),
+              help="points of the wide room context (0 = the local context only; the shipped one: 64)")
 @_workers_option
 @_seed_option
 @_plain_yaw_option

@@ -134,3 +134,9 @@ def test_merge_two_reports(tmp_path):
     assert "trivial" in (tmp_path / "ab" / "table.md").read_text()
     with pytest.raises(GopiInputError, match="appears twice"):
         merge([tmp_path / "a", tmp_path / "a"], tmp_path / "aa", plots=False)
+    # keeping a subset: "ab" holds trivial again, which is dropped with it
+    kept = merge([tmp_path / "a", tmp_path / "ab"], tmp_path / "k", plots=False, methods=("trivial",))
+    assert kept["methods"] == ["trivial"] and len(kept["records"]) == 2
+    assert {r["method"] for r in kept["records"]} == {"trivial"}
+    with pytest.raises(GopiInputError, match="methods"):
+        merge([tmp_path / "a"], tmp_path / "n", plots=False, methods=("geo",))

@@ -266,17 +266,26 @@ def test_train_select_cli_serves_a_local_and_a_wide_ranker_from_one_collection(t
     from click.testing import CliRunner
 
     from gopi_geo.cli import main
-    from gopi_geo.scorer.ranker import DEFAULT_MODEL, LearnedRanker
+    from gopi_geo.scorer.features import context_view
+    from gopi_geo.scorer.ranker import LearnedRanker
     from gopi_geo.scorer.train import CandidateData, collect
 
-    fc = FeatureConfig(wide_k=8, wide_pool=64)  # the shipped scorer's local context plus a wide one
-    data = collect(sorted((TINY / "train").iterdir())[:2], seed=0, features=fc, workers=1, progress=False)
-    m = CandidateScorer(hidden=8, epochs=1, seed=0).fit(data.X, data.P, data.groups, data.dist)
-    LearnedRanker(m, fc).save(tmp_path / "wide.pt")
-    res = CliRunner().invoke(main, ["train", "select", str(DEFAULT_MODEL), str(tmp_path / "wide.pt"), "--data",
+    local, wide = FeatureConfig(k=16), FeatureConfig(k=16, wide_k=8, wide_pool=64)
+    data = collect(sorted((TINY / "train").iterdir())[:2], seed=0, features=wide, workers=1, progress=False)
+    for name, fc in (("local.pt", local), ("wide.pt", wide)):
+        P = context_view(data.P, wide, fc)
+        LearnedRanker(CandidateScorer(hidden=8, epochs=1, seed=0).fit(data.X, P, data.groups, data.dist), fc).save(
+            tmp_path / name)
+    res = CliRunner().invoke(main, ["train", "select", str(tmp_path / "local.pt"), str(tmp_path / "wide.pt"), "--data",
                                     str(TINY), "--n-val", "2", "--out", str(tmp_path / "sel")])
     assert res.exit_code == 0, res.output
     rep = json.loads((tmp_path / "sel" / "report.json").read_text())
     assert len(rep["rankers"]) == 2
     (cache,) = (tmp_path / "sel").glob("candidates_val_*.npz")
-    assert CandidateData.load(cache).P.shape[1:] == (fc.n_points, 5)
+    assert CandidateData.load(cache).P.shape[1:] == (wide.n_points, 5)
+    other = FeatureConfig(k=16, wide_k=4, wide_pool=64)  # two different wide contexts cannot share one collection
+    LearnedRanker(CandidateScorer(hidden=8, epochs=1, seed=0).fit(
+        data.X, np.zeros((len(data.X), 20, 5), np.float32), data.groups, data.dist), other).save(tmp_path / "other.pt")
+    res = CliRunner().invoke(main, ["train", "select", str(tmp_path / "wide.pt"), str(tmp_path / "other.pt"), "--data",
+                                    str(TINY), "--n-val", "2", "--out", str(tmp_path / "sel2")])
+    assert res.exit_code == 2 and "differ in their context" in res.output
