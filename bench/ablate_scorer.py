@@ -1,7 +1,8 @@
 """Ablation of the scorer's descriptor groups, on cached candidate sets.
 
 Trains the neural scorer once per dropped group (the group's columns zeroed in train, val and test;
-"context" zeroes the local point sets), early-stopping on val, and reports the selection on the
+"context" zeroes all the context points, "wide_context" only the wide room context's rows),
+early-stopping on val, and reports the selection on the
 test candidates: TransAcc@0.3 m, YawAcc@10 deg (plain and symmetry-aware) and the feasible share of
 the picks, next to the heuristic (geo) and the full model. Candidate caches are written by
 `gopi-geo train scorer` (train, val) and by `--collect` here (test).
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 
-def _drop(data, group: str):
+def _drop(data, group: str, features):
     from gopi_geo.scorer.features import DESCRIPTOR_GROUPS, feature_names
     from gopi_geo.scorer.train import CandidateData
 
@@ -32,13 +33,16 @@ def _drop(data, group: str):
         X[:, [names.index(c) for c in ("size_x", "size_y", "size_z", "height_above_floor")]] = 0.0
     elif group == "context":
         P = np.zeros_like(P)
+    elif group == "wide_context":
+        P = P.copy()
+        P[:, features.k:] = 0.0
     return CandidateData(X, P, data.groups, data.dist, data.heur, data.feasible, data.cases, data.e_t, data.e_yaw,
                          data.e_yaw_sym)
 
 
 def main(argv=None):
     from gopi_geo.bench.compare import list_cases
-    from gopi_geo.scorer.features import DESCRIPTOR_GROUPS, feature_names
+    from gopi_geo.scorer.features import DESCRIPTOR_GROUPS, FeatureConfig, feature_names
     from gopi_geo.scorer.model import CandidateScorer
     from gopi_geo.scorer.train import CandidateData, collect, selection_metrics
 
@@ -52,8 +56,11 @@ def main(argv=None):
     ap.add_argument("--limit", type=int, default=0, help="first N cases of the split (0 = all)")
     ap.add_argument("--n-train", type=int, default=0, help="train cases to use (0 = all cached)")
     ap.add_argument("--plain-yaw-weight", type=float, default=0.1, help="label tie-break (as `train scorer`)")
+    ap.add_argument("--hidden", type=int, default=256, help="the neural scorer's width (as `train scorer`)")
+    ap.add_argument("--wide-context", type=int, default=64, help="wide context points (as `train scorer`)")
     args = ap.parse_args(argv)
     cache = Path(args.cache)
+    features = FeatureConfig(wide_k=args.wide_context)
     train = CandidateData.load(cache / "candidates_train.npz")
     if args.n_train:
         keep = train.groups < args.n_train
@@ -65,7 +72,7 @@ def main(argv=None):
         test = CandidateData.load(tpath)
     else:
         cases = list_cases(args.data, args.split)
-        test = collect(cases[: args.limit] if args.limit else cases, 0, workers=args.workers)
+        test = collect(cases[: args.limit] if args.limit else cases, 0, features, workers=args.workers)
         test.save(tpath)
     # the labels the shipped scorer was trained with (the plain-yaw tie-break included)
     train, val, test = (d.relabelled(plain_yaw_weight=args.plain_yaw_weight) for d in (train, val, test))
@@ -73,10 +80,15 @@ def main(argv=None):
     if train.X.shape[1] != len(names) or test.X.shape[1] != len(names):
         raise SystemExit(f"cached candidates have {train.X.shape[1]} / {test.X.shape[1]} feature columns, "
                          f"the current feature set {len(names)}: collect them again")
+    if any(d.P.shape[1:] != (features.n_points, features.channels) for d in (train, val, test)):
+        raise SystemExit(f"cached context points are not {(features.n_points, features.channels)} "
+                         f"(--wide-context {args.wide_context}): collect them again")
+    groups = ("none",) + tuple(DESCRIPTOR_GROUPS) + ("category", "size", "context") + (
+        ("wide_context",) if features.wide_k else ())
     rows = {"geo (heuristic)": selection_metrics(test.heur, test)}
-    for group in ("none",) + tuple(DESCRIPTOR_GROUPS) + ("category", "size", "context"):
-        tr, va, te = (_drop(d, group) for d in (train, val, test))
-        m = CandidateScorer(epochs=args.epochs, seed=0, feature_names=feature_names()).fit(
+    for group in groups:
+        tr, va, te = (_drop(d, group, features) for d in (train, val, test))
+        m = CandidateScorer(hidden=args.hidden, epochs=args.epochs, seed=0, feature_names=feature_names()).fit(
             tr.X, tr.P, tr.groups, tr.dist, va.X, va.P, va.groups, va.dist, progress=False)
         name = "full scorer" if group == "none" else f"without {group}"
         rows[name] = selection_metrics(m.score(te.X, te.P), te)

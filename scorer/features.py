@@ -41,9 +41,10 @@ CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "chair", "offi
 class FeatureConfig:
     """radius (metres) and k (points) of the local context; context_voxel: scene point grid (metres)
     used for the context; drop: descriptor groups to zero out (for ablations), "category", "size",
-    "context" are accepted too; descriptors: the placer descriptors used as columns, in order (a
-    ranker keeps the list it was trained with); wide_k (points, 0 = none), wide_radius (metres),
-    wide_voxel (metres), wide_pool (points): the wide room context (module docstring)."""
+    "context" (all context points), "wide_context" (its wide rows) are accepted too; descriptors:
+    the placer descriptors used as columns, in order (a ranker keeps the list it was trained with);
+    wide_k (points, 0 = none), wide_radius (metres), wide_voxel (metres), wide_pool (points): the
+    wide room context (module docstring)."""
 
     radius: float = 1.5
     k: int = 64
@@ -142,7 +143,7 @@ def local_context(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
         return out
     out[:, :config.k, :4] = _points_in_frame(cs, voxel_downsample(cs.geom.points, config.context_voxel)[0],
                                              config.k, config.radius)
-    if config.wide_k:
+    if config.wide_k and "wide_context" not in config.drop:
         wide = _points_in_frame(cs, voxel_downsample(cs.geom.points, config.wide_voxel)[0], config.wide_k,
                                 config.wide_radius, config.wide_pool)
         out[:, config.k:, :4] = wide

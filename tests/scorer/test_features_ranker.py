@@ -242,6 +242,9 @@ def test_wide_context_reaches_the_room_and_keeps_the_local_rows(backed):
     assert (np.hypot(P[0, 32:, 0], P[0, 32:, 1]) <= 1.0 + 1e-6).all()
     np.testing.assert_allclose(P[1, 32:, :2], -P[0, 32:, :2], atol=1e-5)
     np.testing.assert_array_equal(context_view(P, wide, local), P0)
+    _, Pd = candidate_features(cs, FeatureConfig(k=32, wide_k=48, drop=("wide_context",)))
+    np.testing.assert_array_equal(Pd[:, :32], P[:, :32])
+    assert not Pd[:, 32:].any()
     with pytest.raises(GopiInputError, match="features"):
         context_view(P0, local, wide)
 
