@@ -83,26 +83,21 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, wo
             click.echo(f"installed {a} as {b}")
 
 def _common_features(rankers):
-    """The one candidate collection (every descriptor, the widest context) that serves all
-    ``rankers`` (LearnedRanker list); a usage error when they differ in their local context, wide
-    context or dropped groups."""
+    """The one candidate collection (every descriptor, the wide context when a ranker has one) that
+    serves all ``rankers`` (LearnedRanker list); a usage error when they differ in their local
+    context or dropped groups, or have two different wide contexts."""
     from dataclasses import replace
 
     from .features import DESCRIPTORS
 
-    wide = max((r.features for r in rankers), key=lambda f: f.wide_k)
-    base = replace(rankers[0].features, descriptors=DESCRIPTORS, wide_k=wide.wide_k, wide_radius=wide.wide_radius,
-                   wide_voxel=wide.wide_voxel, wide_pool=wide.wide_pool)
-    for r in rankers:
-        f = replace(r.features, descriptors=DESCRIPTORS)
-        if f.wide_k:
-            ok = f == base
-        else:
-            ok = replace(f, wide_k=base.wide_k, wide_radius=base.wide_radius, wide_voxel=base.wide_voxel,
-                         wide_pool=base.wide_pool) == base
-        if not ok:
-            raise click.UsageError("the rankers differ in their context or dropped groups")
-    return base
+    wide_keys = ("wide_k", "wide_radius", "wide_voxel", "wide_pool")
+    feats = [r.features for r in rankers]
+    no_wide = dict(wide_k=0, wide_radius=0.0, wide_voxel=0.0, wide_pool=0)
+    local = {replace(f, descriptors=DESCRIPTORS, **no_wide) for f in feats}
+    wide = {tuple(getattr(f, k) for k in wide_keys) for f in feats if f.wide_k}
+    if len(local) > 1 or len(wide) > 1:
+        raise click.UsageError("the rankers differ in their context or dropped groups")
+    return replace(feats[0], descriptors=DESCRIPTORS, **(dict(zip(wide_keys, wide.pop())) if wide else {}))
 
 
 def _model_scores(ranker, data, base):

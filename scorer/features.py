@@ -8,7 +8,8 @@ candidate in xy within ``radius`` metres, in the candidate's frame (x forward, y
 floor), scaled by 1 / radius, with a 4th channel 1 for real points and 0 for padding. With
 ``wide_k`` > 0 a coarser, wider view of the room is appended: (N, K + wide_k, 5), whose extra rows
 are ``wide_k`` points spread evenly by distance rank over the ``wide_pool`` nearest of a
-``wide_voxel`` grid within ``wide_radius`` (so they reach walls and furniture metres away), scaled by 1 / wide_radius, and whose 5th channel is 1 on those rows.
+``wide_voxel`` grid within ``wide_radius`` (so they reach walls and furniture metres away),
+scaled by 1 / wide_radius, and whose 5th channel is 1 on those rows.
 """
 from __future__ import annotations
 
@@ -164,7 +165,8 @@ def context_view(P: np.ndarray, have: FeatureConfig, want: FeatureConfig) -> np.
 
 
 def candidate_features(cs, config: FeatureConfig = FeatureConfig()) -> tuple[np.ndarray, np.ndarray]:
-    """(descriptors (N, D), local context (N, K, 4)) of a CandidateSet."""
+    """(descriptors (N, D), context points (N, K, 4), or (N, K + wide_k, 5) with the wide context)
+    of a CandidateSet."""
     return descriptor_matrix(cs, config), local_context(cs, config)
 
 

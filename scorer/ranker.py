@@ -95,7 +95,8 @@ class LearnedRanker:
         f = meta.get("features", {})
         fc = FeatureConfig(f.get("radius", 1.5), f.get("k", 64), f.get("context_voxel", 0.08), tuple(f.get("drop", ())),
                            tuple(f.get("descriptors", DESCRIPTORS_V1)), int(f.get("wide_k", 0)),
-                           float(f.get("wide_radius", 4.0)), float(f.get("wide_voxel", 0.25)), int(f.get("wide_pool", 512)))
+                           float(f.get("wide_radius", 4.0)), float(f.get("wide_voxel", 0.25)),
+                           int(f.get("wide_pool", 512)))
         return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
 
 
