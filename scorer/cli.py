@@ -88,16 +88,14 @@ def _common_features(rankers):
     context or dropped groups, or have two different wide contexts."""
     from dataclasses import replace
 
-    from .features import DESCRIPTORS
+    from .features import DESCRIPTORS, WIDE_FIELDS
 
-    wide_keys = ("wide_k", "wide_radius", "wide_voxel", "wide_pool")
     feats = [r.features for r in rankers]
-    no_wide = dict(wide_k=0, wide_radius=0.0, wide_voxel=0.0, wide_pool=0)
-    local = {replace(f, descriptors=DESCRIPTORS, **no_wide) for f in feats}
-    wide = {tuple(getattr(f, k) for k in wide_keys) for f in feats if f.wide_k}
+    local = {(f.local, f.drop) for f in feats}
+    wide = {f.wide for f in feats if f.wide_k}
     if len(local) > 1 or len(wide) > 1:
         raise click.UsageError("the rankers differ in their context or dropped groups")
-    return replace(feats[0], descriptors=DESCRIPTORS, **(dict(zip(wide_keys, wide.pop())) if wide else {}))
+    return replace(feats[0], descriptors=DESCRIPTORS, **(dict(zip(WIDE_FIELDS, wide.pop())) if wide else {}))
 
 
 def _model_scores(ranker, data, base):

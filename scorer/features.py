@@ -38,6 +38,9 @@ CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "chair", "offi
               "floor_lamp")
 
 
+WIDE_FIELDS = ("wide_k", "wide_radius", "wide_voxel", "wide_pool")
+
+
 @dataclass(frozen=True)
 class FeatureConfig:
     """radius (metres) and k (points) of the local context; context_voxel: scene point grid (metres)
@@ -56,6 +59,33 @@ class FeatureConfig:
     wide_radius: float = 4.0
     wide_voxel: float = 0.25
     wide_pool: int = 512
+
+    @property
+    def local(self) -> tuple:
+        """(k, radius, context_voxel): the local context's settings."""
+        return self.k, self.radius, self.context_voxel
+
+    @property
+    def wide(self) -> tuple:
+        """(wide_k, wide_radius, wide_voxel, wide_pool): the wide context's settings."""
+        return tuple(getattr(self, name) for name in WIDE_FIELDS)
+
+    def to_json(self) -> dict:
+        """The configuration as a JSON-ready dict (``from_json`` reads it back)."""
+        from dataclasses import asdict
+
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "FeatureConfig":
+        """A configuration from ``to_json``'s dict; missing fields take their defaults, except the
+        descriptor list, which rankers saved before it was stored lack: those read DESCRIPTORS_V1."""
+        from dataclasses import fields
+
+        kw = {f.name: d[f.name] for f in fields(cls) if f.name in d}
+        kw["drop"] = tuple(kw.get("drop", ()))
+        kw["descriptors"] = tuple(kw.get("descriptors", DESCRIPTORS_V1))
+        return cls(**kw)
 
     @property
     def channels(self) -> int:
@@ -156,10 +186,8 @@ def context_view(P: np.ndarray, have: FeatureConfig, want: FeatureConfig) -> np.
     """The context points (N, want.n_points, want.channels) of ``want`` out of P (N, K, C) collected
     with ``have``: a ranker without the wide context reads a wide collection's local rows. A
     GopiInputError when ``have`` does not hold ``want``'s context."""
-    same_local = (have.k, have.radius, have.context_voxel) == (want.k, want.radius, want.context_voxel)
-    same_wide = not want.wide_k or (have.wide_k, have.wide_radius, have.wide_voxel, have.wide_pool) == (
-        want.wide_k, want.wide_radius, want.wide_voxel, want.wide_pool)
-    if not (same_local and same_wide) or P.shape[1:] != (have.n_points, have.channels):
+    same_wide = not want.wide_k or have.wide == want.wide
+    if not (have.local == want.local and same_wide) or P.shape[1:] != (have.n_points, have.channels):
         raise GopiInputError("features", f"context points {P.shape[1:]} collected with {have} do not hold {want}'s")
     return P[:, :want.n_points, :want.channels]
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from gopi_geo.errors import GopiInputError
 
-from .features import DESCRIPTORS_V1, FeatureConfig, candidate_features
+from .features import FeatureConfig, candidate_features
 from .model import CandidateScorer, GBRanker
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
@@ -69,14 +69,7 @@ class LearnedRanker:
         """Write the model (``path``) and its feature config (``path`` + ".json")."""
         path = Path(path)
         self.model.save(path)
-        meta = {"model": type(self.model).__name__, "features": {"radius": self.features.radius, "k": self.features.k,
-                                                                  "context_voxel": self.features.context_voxel,
-                                                                  "drop": list(self.features.drop),
-                                                                  "descriptors": list(self.features.descriptors),
-                                                                  "wide_k": self.features.wide_k,
-                                                                  "wide_radius": self.features.wide_radius,
-                                                                  "wide_voxel": self.features.wide_voxel,
-                                                                  "wide_pool": self.features.wide_pool},
+        meta = {"model": type(self.model).__name__, "features": self.features.to_json(),
                 "heuristic_blend": self.heuristic_blend}
         Path(str(path) + ".json").write_text(json.dumps(meta, indent=2))
 
@@ -92,11 +85,7 @@ class LearnedRanker:
         kind = {"CandidateScorer": CandidateScorer, "GBRanker": GBRanker}.get(meta.get("model"))
         if kind is None:
             raise GopiInputError(str(meta_path), f"unknown model kind {meta.get('model')!r}")
-        f = meta.get("features", {})
-        fc = FeatureConfig(f.get("radius", 1.5), f.get("k", 64), f.get("context_voxel", 0.08), tuple(f.get("drop", ())),
-                           tuple(f.get("descriptors", DESCRIPTORS_V1)), int(f.get("wide_k", 0)),
-                           float(f.get("wide_radius", 4.0)), float(f.get("wide_voxel", 0.25)),
-                           int(f.get("wide_pool", 512)))
+        fc = FeatureConfig.from_json(meta.get("features", {}))
         return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
 
 

@@ -187,9 +187,7 @@ def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 
     names = feature_names(features)
     report = {"n_train_cases": len(np.unique(train.groups)), "n_val_cases": len(np.unique(val.groups)),
               "plain_yaw_weight": plain_yaw_weight, "hidden": hidden, "features": list(names),
-              "context": {"k": features.k, "radius": features.radius, "wide_k": features.wide_k,
-                          "wide_radius": features.wide_radius, "wide_voxel": features.wide_voxel,
-                          "wide_pool": features.wide_pool},
+              "context": {k: v for k, v in features.to_json().items() if k != "descriptors"},
               "n_train_candidates": int(len(train.X)), "heuristic": selection_metrics(val.heur, val)}
     t0 = time.perf_counter()
     nn = CandidateScorer(hidden=hidden, epochs=epochs, seed=seed, feature_names=names).fit(
