@@ -52,11 +52,13 @@ def train():
 
 
 from .scorer.cli import train_blend_cmd as _train_blend  # noqa: E402
+from .scorer.cli import train_ensemble_cmd as _train_ensemble  # noqa: E402
 from .scorer.cli import train_scorer_cmd as _train_scorer  # noqa: E402
 from .scorer.cli import train_select_cmd as _train_select  # noqa: E402
 train.add_command(_train_scorer)
 train.add_command(_train_blend)
 train.add_command(_train_select)
+train.add_command(_train_ensemble)
 
 
 @main.command()

@@ -1,6 +1,7 @@
 """`gopi-geo train scorer` (collect candidates on a benchmark, train, compare, save), `gopi-geo
-train blend` (choose the shipped rankers' heuristic blend on val) and `gopi-geo train select`
-(compare trained rankers on one or more val splits)."""
+train blend` (choose the shipped rankers' heuristic blend on val), `gopi-geo train ensemble`
+(average trained rankers, blend chosen on val) and `gopi-geo train select` (compare trained rankers
+on one or more val splits)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -83,29 +84,24 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, wo
             click.echo(f"installed {a} as {b}")
 
 def _common_features(rankers):
-    """The one candidate collection (every descriptor, the wide context when a ranker has one) that
-    serves all ``rankers`` (LearnedRanker list); a usage error when they differ in their local
-    context or dropped groups, or have two different wide contexts."""
-    from dataclasses import replace
+    """The one candidate collection (``features.common_config``) that serves all ``rankers``
+    (LearnedRanker / RankerEnsemble list); a usage error when it cannot."""
+    from gopi_geo.errors import GopiInputError
 
-    from .features import DESCRIPTORS, WIDE_FIELDS
+    from .features import common_config
 
-    feats = [r.features for r in rankers]
-    local = {(f.local, f.drop) for f in feats}
-    wide = {f.wide for f in feats if f.wide_k}
-    if len(local) > 1 or len(wide) > 1:
-        raise click.UsageError("the rankers differ in their context or dropped groups")
-    return replace(feats[0], descriptors=DESCRIPTORS, **(dict(zip(WIDE_FIELDS, wide.pop())) if wide else {}))
+    try:
+        return common_config(r.features for r in rankers)
+    except GopiInputError as e:
+        raise click.UsageError(str(e)) from None
 
 
 def _model_scores(ranker, data, base):
     """(N,) raw model scores of ``ranker`` on candidates collected with ``base`` features: each ranker
     reads the descriptor columns and context points it was trained on."""
-    from .features import context_view, feature_names
+    from .features import feature_view
 
-    names = feature_names(base)
-    cols = [names.index(c) for c in feature_names(ranker.features)]
-    return ranker.model_scores(data.X[:, cols], context_view(data.P, base, ranker.features))
+    return ranker.model_scores(*feature_view(data.X, data.P, base, ranker.features), groups=data.groups)
 
 
 @click.command("blend")
@@ -123,10 +119,10 @@ def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
     0, 0.25, 0.5, 1 and 2, and the weight with the smallest mean distance of the pick is kept."""
     import json
 
-    from .ranker import DEFAULT_MODEL, GB_MODEL, LearnedRanker
+    from .ranker import DEFAULT_MODEL, GB_MODEL, load_ranker
     from .train import choose_blend
 
-    rankers = {"default": (DEFAULT_MODEL, LearnedRanker.load(DEFAULT_MODEL)), "gb": (GB_MODEL, LearnedRanker.load(GB_MODEL))}
+    rankers = {"default": (DEFAULT_MODEL, load_ranker(DEFAULT_MODEL)), "gb": (GB_MODEL, load_ranker(GB_MODEL))}
     base = _common_features([r for _, r in rankers.values()])
     out.mkdir(parents=True, exist_ok=True)
     val = _split_candidates(data, "val", n_val, out / "candidates_val.npz", seed, workers, base)
@@ -164,10 +160,10 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
     mean distance is the one to ship (the rule the shipped weights were chosen by)."""
     import json
 
-    from .ranker import LearnedRanker
+    from .ranker import load_ranker
     from .train import choose_blend
 
-    loaded = [LearnedRanker.load(p) for p in rankers]
+    loaded = [load_ranker(p) for p in rankers]
     base = _common_features(loaded)
     out.mkdir(parents=True, exist_ok=True)
     vals = {}
@@ -190,3 +186,46 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
     report["best"] = min(report["rankers"], key=lambda k: report["rankers"][k]["mean_pick_dist"])
     click.echo(f"best: {report['best']}")
     (out / "report.json").write_text(json.dumps(report, indent=2))
+
+
+@click.command("ensemble")
+@click.argument("members", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True, dir_okay=False))
+@_data_option
+@click.option("--out", default=Path("runs/ensemble/scorer.pt"), show_default=True, type=click.Path(path_type=Path),
+              help="the ensemble's weights file (its .json is written beside it)")
+@_n_val_option
+@_workers_option
+@_seed_option
+@_plain_yaw_option
+@click.option("--install/--no-install", default=False, help="copy the ensemble into the package's shipped weights")
+def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weight, install):
+    """Average trained MEMBERS (scorer.pt / gb_ranker.pkl files; their scores standardised within each
+    case) into one ranker and choose its heuristic blend on DATA's val split, as `train scorer`
+    does for one model; the candidates are collected once (cached beside OUT) with the features
+    all members can read."""
+    import json
+    import shutil
+
+    from .ranker import DEFAULT_MODEL, LearnedRanker, RankerEnsemble, load_ranker
+    from .train import choose_blend
+
+    loaded = [load_ranker(p) for p in members]
+    if not all(isinstance(r, LearnedRanker) for r in loaded):
+        raise click.UsageError("every member must be a single ranker (scorer.pt / gb_ranker.pkl), not an ensemble")
+    base = _common_features(loaded)
+    ens = RankerEnsemble(loaded)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    val = _split_candidates(data, "val", n_val, out.parent / "candidates_val.npz", seed, workers, base)
+    if plain_yaw_weight:
+        val = val.relabelled(plain_yaw_weight=plain_yaw_weight)
+    ens.heuristic_blend, table = choose_blend(_model_scores(ens, val, base), val)
+    ens.save(out)
+    click.echo(f"ensemble of {len(loaded)}: heuristic_blend {ens.heuristic_blend} " + ", ".join(
+        f"{b}: dist {m['mean_pick_dist']:.4f} yaw {100 * m['yaw@10']:.1f}" for b, m in table.items()))
+    report = {"members": [str(p) for p in members], "heuristic_blend": ens.heuristic_blend, "blends": table}
+    Path(str(out.with_suffix("")) + "_report.json").write_text(json.dumps(report, indent=2))
+    click.echo(f"wrote {out}")
+    if install:
+        for a, b in ((out, DEFAULT_MODEL), (Path(str(out) + ".json"), Path(str(DEFAULT_MODEL) + ".json"))):
+            shutil.copy(a, b)
+        click.echo(f"installed {out} as {DEFAULT_MODEL}")

@@ -192,6 +192,33 @@ def context_view(P: np.ndarray, have: FeatureConfig, want: FeatureConfig) -> np.
     return P[:, :want.n_points, :want.channels]
 
 
+def common_config(configs) -> FeatureConfig:
+    """The one configuration whose collection serves every FeatureConfig of ``configs``: all the
+    descriptors, and the wide context when one of them has it. A GopiInputError when they differ in
+    their local context or dropped groups, or have two different wide contexts."""
+    from dataclasses import replace
+
+    configs = list(configs)
+    if not configs:
+        raise GopiInputError("features", "no feature configuration given")
+    wide = {f.wide for f in configs if f.wide_k}
+    if len({(f.local, f.drop) for f in configs}) > 1 or len(wide) > 1:
+        raise GopiInputError("features", "the rankers differ in their context or dropped groups")
+    return replace(configs[0], descriptors=DESCRIPTORS, **(dict(zip(WIDE_FIELDS, wide.pop())) if wide else {}))
+
+
+def feature_view(X: np.ndarray, P: np.ndarray, have: FeatureConfig, want: FeatureConfig) -> tuple:
+    """(X (N, D'), P (N, K', C')) of ``want`` out of descriptors X (N, D) and context points P
+    (N, K, C) collected with ``have`` (``common_config``): the descriptor columns ``want`` reads, in
+    its order, and its context rows (``context_view``)."""
+    names = feature_names(have)
+    missing = [c for c in feature_names(want) if c not in names]
+    if missing or X.shape[1] != len(names):
+        raise GopiInputError("features", f"descriptors {X.shape[1:]} collected with {have} lack {missing or want}")
+    cols = [names.index(c) for c in feature_names(want)]
+    return X[:, cols], context_view(P, have, want)
+
+
 def candidate_features(cs, config: FeatureConfig = FeatureConfig()) -> tuple[np.ndarray, np.ndarray]:
     """(descriptors (N, D), context points (N, K, 4), or (N, K + wide_k, 5) with the wide context)
     of a CandidateSet."""

@@ -269,18 +269,23 @@ class CandidateScorer:
         self.net_.eval()
         return self._epoch_loss(X, P, groups, dist, False, np.random.default_rng(0))
 
-    def save(self, path) -> None:
-        """Write config, standardisation and weights to one small file (torch format)."""
-        import torch
-
+    def state(self) -> dict:
+        """Config, standardisation and weights as one picklable dict (``from_state`` reads it)."""
         if self.net_ is None:
             raise GopiInputError("CandidateScorer", "not fitted: nothing to save")
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
         cfg = {k: getattr(self, k) for k in ("hidden", "use_points", "epochs", "lr", "weight_decay",
                                               "groups_per_batch", "temperature", "patience", "seed")}
         cfg["feature_names"] = list(self.feature_names)
-        torch.save({"kind": "CandidateScorer", "config": cfg, "mean": self.mean_, "std": self.std_,
-                    "d_in": int(len(self.mean_)), "c_in": int(self._c_in()), "state": self.net_.state_dict()}, path)
+        return {"kind": "CandidateScorer", "config": cfg, "mean": self.mean_, "std": self.std_,
+                "d_in": int(len(self.mean_)), "c_in": int(self._c_in()), "state": self.net_.state_dict()}
+
+    def save(self, path) -> None:
+        """Write ``state()`` to one small file (torch format)."""
+        import torch
+
+        state = self.state()
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        torch.save(state, path)
 
     def _c_in(self) -> int:
         return self.net_.point[0].in_features if self.use_points else 0
@@ -293,9 +298,13 @@ class CandidateScorer:
         path = Path(path)
         if not path.is_file():
             raise GopiInputError(str(path), "scorer weights file is missing")
-        blob = torch.load(path, map_location="cpu", weights_only=False)
+        return cls.from_state(torch.load(path, map_location="cpu", weights_only=False), str(path))
+
+    @classmethod
+    def from_state(cls, blob, where: str = "state") -> "CandidateScorer":
+        """The model of a ``state()`` dict (``where`` names its source in errors)."""
         if not isinstance(blob, dict) or blob.get("kind") != "CandidateScorer":
-            raise GopiInputError(str(path), "not a CandidateScorer weights file")
+            raise GopiInputError(where, "not a CandidateScorer weights file")
         m = cls(**blob["config"])
         m.mean_, m.std_ = np.asarray(blob["mean"]), np.asarray(blob["std"])
         m.net_ = _build_net(blob["d_in"], blob["c_in"], m.hidden, m.use_points)
@@ -349,18 +358,28 @@ class GBRanker:
     def __getstate__(self):
         return {k: v for k, v in self.__dict__.items() if k != "_threads"}  # process-local
 
+    def state(self) -> dict:
+        """The fitted model as one picklable dict (``from_state`` reads it)."""
+        return {"kind": "GBRanker", "model": self}
+
     def save(self, path) -> None:
+        """Write ``state()`` to one pickle file."""
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         buf = io.BytesIO()
-        pickle.dump({"kind": "GBRanker", "model": self}, buf)
+        pickle.dump(self.state(), buf)
         Path(path).write_bytes(buf.getvalue())
 
     @classmethod
     def load(cls, path) -> "GBRanker":
+        """Read a model written by ``save``."""
         path = Path(path)
         if not path.is_file():
             raise GopiInputError(str(path), "ranker file is missing")
-        blob = pickle.loads(path.read_bytes())
+        return cls.from_state(pickle.loads(path.read_bytes()), str(path))
+
+    @classmethod
+    def from_state(cls, blob, where: str = "state") -> "GBRanker":
+        """The model of a ``state()`` dict (``where`` names its source in errors)."""
         if not isinstance(blob, dict) or blob.get("kind") != "GBRanker":
-            raise GopiInputError(str(path), "not a GBRanker file")
+            raise GopiInputError(where, "not a GBRanker file")
         return blob["model"]

@@ -1,7 +1,8 @@
-"""Plugging a trained model into the placer: ``LearnedRanker.score_candidates(CandidateSet)``.
+"""Plugging trained models into the placer: ``LearnedRanker.score_candidates(CandidateSet)`` (one
+model) and ``RankerEnsemble`` (several, averaged); ``load_ranker`` reads either.
 
-The shipped default lives in ``gopi_geo/scorer/weights/`` (a few hundred KB, loaded from the
-package, never downloaded).
+The shipped default lives in ``gopi_geo/scorer/weights/`` (a few hundred KB to a few MB, loaded
+from the package, never downloaded).
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from gopi_geo.errors import GopiInputError
 
-from .features import FeatureConfig, candidate_features
+from .features import FeatureConfig, candidate_features, common_config, feature_view
 from .model import CandidateScorer, GBRanker
 
 WEIGHTS_DIR = Path(__file__).parent / "weights"
@@ -48,22 +49,16 @@ class LearnedRanker:
         self.features = features
         self.heuristic_blend = heuristic_blend
 
-    def model_scores(self, X: np.ndarray, P: np.ndarray) -> np.ndarray:
+    def model_scores(self, X: np.ndarray, P: np.ndarray, groups: np.ndarray | None = None) -> np.ndarray:
         """(N,) raw model scores of features X (N, D) and context points P (N, K, C) (``self.features``
-        layout; ``features.context_view`` reads it out of a wider collection), no blend."""
+        layout; ``features.feature_view`` reads it out of a wider collection), no blend. ``groups``
+        (N,) case ids are accepted for symmetry with ``RankerEnsemble`` and not needed."""
         return self.model.score(X, P if isinstance(self.model, CandidateScorer) and self.model.use_points else None)
 
     def score_candidates(self, cs, heuristic: np.ndarray | None = None) -> np.ndarray:
         """(N,) scores of a placer CandidateSet, higher is better. ``heuristic`` (N,) is the placer's
         heuristic score to blend in (default: ``heuristic_score`` with its default configuration)."""
-        s = self.model_scores(*candidate_features(cs, self.features))
-        if self.heuristic_blend:
-            if heuristic is None:
-                from gopi_geo.placer.placer import heuristic_score
-
-                heuristic = heuristic_score(cs.desc, cs.prior.category)
-            s = standardise(s) + self.heuristic_blend * standardise(heuristic)
-        return s
+        return _blend(self, cs, heuristic)
 
     def save(self, path) -> None:
         """Write the model (``path``) and its feature config (``path`` + ".json")."""
@@ -82,15 +77,107 @@ class LearnedRanker:
             raise GopiInputError(str(path), "ranker weights (and their .json) are missing; train one with "
                                             "`gopi-geo train scorer`")
         meta = json.loads(meta_path.read_text())
-        kind = {"CandidateScorer": CandidateScorer, "GBRanker": GBRanker}.get(meta.get("model"))
+        if meta.get("model") == "RankerEnsemble":
+            raise GopiInputError(str(path), "is a ranker ensemble: read it with load_ranker")
+        kind = _MODEL_KINDS.get(meta.get("model"))
         if kind is None:
             raise GopiInputError(str(meta_path), f"unknown model kind {meta.get('model')!r}")
         fc = FeatureConfig.from_json(meta.get("features", {}))
         return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
 
 
+def _blend(ranker, cs, heuristic):
+    """``score_candidates`` of a LearnedRanker or RankerEnsemble: its model scores on the candidates'
+    features, plus ``heuristic_blend`` times the heuristic, both standardised over the candidates."""
+    s = ranker.model_scores(*candidate_features(cs, ranker.features))
+    if ranker.heuristic_blend:
+        if heuristic is None:
+            from gopi_geo.placer.placer import heuristic_score
+
+            heuristic = heuristic_score(cs.desc, cs.prior.category)
+        s = standardise(s) + ranker.heuristic_blend * standardise(heuristic)
+    return s
+
+
+_MODEL_KINDS = {"CandidateScorer": CandidateScorer, "GBRanker": GBRanker}
+
+
+class RankerEnsemble:
+    """Several trained rankers whose scores are averaged: within each case every member's model score
+    is standardised (zero mean, unit spread over the case's candidates) and the mean is the
+    ensemble's model score; ``heuristic_blend`` then works as in LearnedRanker. Members keep their
+    own feature configuration (say, one with the wide room context and one without): the candidates'
+    features are extracted once, with ``features.common_config`` of theirs, and each member reads
+    its own view (``features.feature_view``). The members' own heuristic blends are not used."""
+
+    def __init__(self, members, heuristic_blend: float = 0.0):
+        self.members = list(members)
+        if len(self.members) < 1 or not all(isinstance(m, LearnedRanker) for m in self.members):
+            raise GopiInputError("members", "a ranker ensemble needs one or more LearnedRanker members")
+        self.features = common_config(m.features for m in self.members)
+        self.heuristic_blend = heuristic_blend
+
+    def model_scores(self, X: np.ndarray, P: np.ndarray, groups: np.ndarray | None = None) -> np.ndarray:
+        """(N,) mean over the members of their model scores standardised within each case: X (N, D)
+        and P (N, K, C) in ``self.features`` layout, ``groups`` (N,) case ids (default: one case)."""
+        groups = np.zeros(len(X), np.int64) if groups is None else np.asarray(groups)
+        return np.mean([group_standardise(m.model_scores(*feature_view(X, P, self.features, m.features)), groups)
+                        for m in self.members], axis=0)
+
+    def score_candidates(self, cs, heuristic: np.ndarray | None = None) -> np.ndarray:
+        """(N,) scores of a placer CandidateSet, higher is better (``LearnedRanker.score_candidates``)."""
+        return _blend(self, cs, heuristic)
+
+    def save(self, path) -> None:
+        """Write every member into one file (``path``, torch format) and the configuration to ``path``
+        + ".json"."""
+        import torch
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        torch.save({"kind": "RankerEnsemble", "members": [m.model.state() for m in self.members]}, path)
+        meta = {"model": "RankerEnsemble", "features": self.features.to_json(), "heuristic_blend": self.heuristic_blend,
+                "members": [{"model": type(m.model).__name__, "features": m.features.to_json()} for m in self.members]}
+        Path(str(path) + ".json").write_text(json.dumps(meta, indent=2))
+
+    @classmethod
+    def load(cls, path) -> "RankerEnsemble":
+        """Read an ensemble written by ``save``."""
+        import torch
+
+        path = Path(path)
+        meta_path = Path(str(path) + ".json")
+        if not path.is_file() or not meta_path.is_file():
+            raise GopiInputError(str(path), "ensemble weights (and their .json) are missing")
+        meta = json.loads(meta_path.read_text())
+        blob = torch.load(path, map_location="cpu", weights_only=False)
+        if meta.get("model") != "RankerEnsemble" or not isinstance(blob, dict) or blob.get("kind") != "RankerEnsemble" \
+                or len(blob.get("members", ())) != len(meta.get("members", ())):
+            raise GopiInputError(str(path), "not a ranker ensemble file")
+        members = []
+        for state, m in zip(blob["members"], meta["members"]):
+            kind = _MODEL_KINDS.get(m.get("model"))
+            if kind is None:
+                raise GopiInputError(str(meta_path), f"unknown member model kind {m.get('model')!r}")
+            members.append(LearnedRanker(kind.from_state(state, str(path)), FeatureConfig.from_json(m["features"])))
+        return cls(members, float(meta.get("heuristic_blend", 0.0)))
+
+
+def load_ranker(path):
+    """A LearnedRanker or RankerEnsemble written by their ``save`` (the .json says which)."""
+    meta_path = Path(str(path) + ".json")
+    if meta_path.is_file():
+        try:
+            if json.loads(meta_path.read_text()).get("model") == "RankerEnsemble":
+                return RankerEnsemble.load(path)
+        except json.JSONDecodeError as e:
+            raise GopiInputError(str(meta_path), f"not valid JSON: {e}") from None
+    return LearnedRanker.load(path)
+
+
 @lru_cache(maxsize=2)
-def load_default_ranker(kind: str = "default") -> LearnedRanker:
-    """A shipped ranker, loaded once per process: "default" (``weights/scorer.pt``, the better of the
-    two on validation) or "gb" (``weights/gb_ranker.pkl``, the gradient-boosting baseline)."""
-    return LearnedRanker.load(GB_MODEL if kind == "gb" else DEFAULT_MODEL)
+def load_default_ranker(kind: str = "default"):
+    """A shipped ranker, loaded once per process: "default" (``weights/scorer.pt``, the best on
+    validation: a LearnedRanker or RankerEnsemble) or "gb" (``weights/gb_ranker.pkl``, the
+    gradient-boosting baseline)."""
+    return load_ranker(GB_MODEL if kind == "gb" else DEFAULT_MODEL)

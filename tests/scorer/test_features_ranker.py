@@ -292,3 +292,89 @@ def test_train_select_cli_serves_a_local_and_a_wide_ranker_from_one_collection(t
     res = CliRunner().invoke(main, ["train", "select", str(tmp_path / "wide.pt"), str(tmp_path / "other.pt"), "--data",
                                     str(TINY), "--n-val", "2", "--out", str(tmp_path / "sel2")])
     assert res.exit_code == 2 and "differ in their context" in res.output
+
+
+def _tiny_ranker(cs, fc, dist, seed=0):
+    """A LearnedRanker of a small CandidateScorer fitted on one CandidateSet's candidates."""
+    from gopi_geo.scorer.ranker import LearnedRanker
+
+    X, P = candidate_features(cs, fc)
+    m = CandidateScorer(hidden=8, epochs=2, seed=seed).fit(X, P, np.zeros(len(X), int), np.asarray(dist, float))
+    return LearnedRanker(m, fc)
+
+
+def test_ranker_ensemble_averages_standardised_members_and_round_trips(tmp_path, backed):
+    from gopi_geo.errors import GopiInputError
+    from gopi_geo.scorer.features import DESCRIPTORS_V1
+    from gopi_geo.scorer.ranker import LearnedRanker, RankerEnsemble, load_ranker, standardise
+
+    room, scene, prior, ref = backed
+    t = np.array([ref.t, ref.t, ref.t + [0.0, 0.0, 0.3], ref.t + 1.2 * np.r_[ref.front[:2], 0.0]])
+    cs = _candidate_set(scene, prior, t, np.array([ref.yaw, ref.yaw + np.pi, ref.yaw, ref.yaw]))
+    # one member without the seat descriptors or the wide context, one with both: each reads its own view
+    local = FeatureConfig(k=16, descriptors=DESCRIPTORS_V1)
+    wide = FeatureConfig(k=16, wide_k=8, wide_radius=3.0, wide_pool=64)
+    a, b = _tiny_ranker(cs, local, [0, 1, 2, 3]), _tiny_ranker(cs, wide, [0, 2, 1, 3], seed=1)
+    ens = RankerEnsemble([a, b])
+    assert ens.features == wide  # all descriptors, the wide context
+    expected = (standardise(a.score_candidates(cs)) + standardise(b.score_candidates(cs))) / 2
+    np.testing.assert_allclose(ens.score_candidates(cs), expected, atol=1e-12)
+    h = np.array([3.0, 0.0, 1.0, 2.0])
+    ens.heuristic_blend = 0.5
+    np.testing.assert_allclose(ens.score_candidates(cs, heuristic=h), standardise(expected) + 0.5 * standardise(h),
+                               atol=1e-12)
+    ens.save(tmp_path / "e.pt")
+    back = load_ranker(tmp_path / "e.pt")
+    assert isinstance(back, RankerEnsemble) and back.heuristic_blend == 0.5
+    assert [m.features for m in back.members] == [local, wide]
+    np.testing.assert_array_equal(back.score_candidates(cs, heuristic=h), ens.score_candidates(cs, heuristic=h))
+    with pytest.raises(GopiInputError, match="load_ranker"):
+        LearnedRanker.load(tmp_path / "e.pt")
+
+
+def test_ranker_ensemble_rejects_members_that_cannot_share_features(backed):
+    from gopi_geo.errors import GopiInputError
+    from gopi_geo.scorer.ranker import RankerEnsemble
+
+    room, scene, prior, ref = backed
+    cs = _candidate_set(scene, prior, np.array([ref.t, ref.t]), np.array([ref.yaw, ref.yaw + np.pi]))
+    a, b = _tiny_ranker(cs, FeatureConfig(k=16), [0, 1]), _tiny_ranker(cs, FeatureConfig(k=32), [0, 1])
+    with pytest.raises(GopiInputError, match="members"):
+        RankerEnsemble([])
+    with pytest.raises(GopiInputError, match="members"):
+        RankerEnsemble([a.model])  # a bare model, not a LearnedRanker
+    with pytest.raises(GopiInputError, match="^features: .*differ in their context"):
+        RankerEnsemble([a, b])
+
+
+def test_train_ensemble_cli_chooses_a_blend_and_select_reads_the_ensemble(tmp_path):
+    import json
+
+    from click.testing import CliRunner
+
+    from gopi_geo.cli import main
+    from gopi_geo.scorer.features import context_view
+    from gopi_geo.scorer.ranker import LearnedRanker, RankerEnsemble, load_ranker
+    from gopi_geo.scorer.train import BLENDS, collect
+
+    local, wide = FeatureConfig(k=16), FeatureConfig(k=16, wide_k=8, wide_pool=64)
+    data = collect(sorted((TINY / "train").iterdir())[:2], seed=0, features=wide, workers=1, progress=False)
+    for name, fc in (("local.pt", local), ("wide.pt", wide)):
+        LearnedRanker(CandidateScorer(hidden=8, epochs=1, seed=0).fit(
+            data.X, context_view(data.P, wide, fc), data.groups, data.dist), fc).save(tmp_path / name)
+    out = tmp_path / "ens" / "scorer.pt"
+    res = CliRunner().invoke(main, ["train", "ensemble", str(tmp_path / "local.pt"), str(tmp_path / "wide.pt"), "--data",
+                                    str(TINY), "--n-val", "2", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    ens = load_ranker(out)
+    assert isinstance(ens, RankerEnsemble) and len(ens.members) == 2 and ens.heuristic_blend in BLENDS
+    rep = json.loads((tmp_path / "ens" / "scorer_report.json").read_text())
+    assert rep["heuristic_blend"] == ens.heuristic_blend and set(map(float, rep["blends"])) == set(BLENDS)
+    assert (tmp_path / "ens" / "candidates_val.npz").is_file()
+    res = CliRunner().invoke(main, ["train", "select", str(out), str(tmp_path / "local.pt"), "--data", str(TINY),
+                                    "--n-val", "2", "--out", str(tmp_path / "sel")])
+    assert res.exit_code == 0, res.output
+    assert str(out) in json.loads((tmp_path / "sel" / "report.json").read_text())["rankers"]
+    res = CliRunner().invoke(main, ["train", "ensemble", str(out), str(tmp_path / "wide.pt"), "--data", str(TINY),
+                                    "--n-val", "2", "--out", str(tmp_path / "ens2" / "scorer.pt")])
+    assert res.exit_code == 2 and "not an ensemble" in res.output

@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
 
+from gopi_geo.errors import GopiInputError
 from gopi_geo.scorer.model import CandidateScorer, GBRanker, mean_top1_distance, target_distribution, top1_hit_rate
 
 
@@ -118,3 +119,15 @@ def test_ranker_blend_zero_keeps_the_model_ranking():
     assert z.mean() == pytest.approx(0.0) and z.std() == pytest.approx(1.0)
     np.testing.assert_array_equal(np.argsort(z), np.argsort(s))
     np.testing.assert_array_equal(standardise(np.full(3, 4.0)), 0.0)
+
+
+def test_model_state_round_trips_and_names_a_wrong_kind():
+    X, P, groups, dist = _toy(10, 6)
+    nn = CandidateScorer(hidden=8, epochs=2, seed=0).fit(X, P, groups, dist)
+    gb = GBRanker(max_iter=20, seed=0).fit(X, None, groups, dist)
+    np.testing.assert_array_equal(CandidateScorer.from_state(nn.state()).score(X, P), nn.score(X, P))
+    np.testing.assert_array_equal(GBRanker.from_state(gb.state()).score(X), gb.score(X))
+    with pytest.raises(GopiInputError, match="^blob: not a CandidateScorer"):
+        CandidateScorer.from_state(gb.state(), "blob")
+    with pytest.raises(GopiInputError, match="^blob: not a GBRanker"):
+        GBRanker.from_state(nn.state(), "blob")
