@@ -53,12 +53,15 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
               help="the neural scorer's layer width (the shipped one: 256)")
 @click.option("--wide-context", default=64, show_default=True, type=click.IntRange(0),
               help="points of the wide room context (0 = the local context only; the shipped one: 64)")
+@click.option("--separate-wide/--shared-wide", default=False, show_default=True,
+              help="a point encoder of its own for the wide context rows, or one shared with the local rows")
 @_workers_option
 @_seed_option
 @_plain_yaw_option
 @click.option("--install/--no-install", default=False,
               help="copy the better model into the package's shipped weights")
-def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, workers, seed, plain_yaw_weight, install):
+def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, separate_wide, workers, seed,
+                     plain_yaw_weight, install):
     """Train the candidate scorer (neural and gradient-boosting) on DATA's train split, early-stopping
     and selecting on its val split; writes models, training_curve.png and report.json to OUT."""
     import json
@@ -73,7 +76,7 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, wo
     sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers, features)
             for split, n in (("train", n_train), ("val", n_val))}
     rep = fit_models(sets["train"], sets["val"], out, epochs, seed, features, plain_yaw_weight=plain_yaw_weight,
-                     hidden=hidden)
+                     hidden=hidden, separate_wide=separate_wide)
     click.echo(json.dumps(rep, indent=2))
     if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
         src = out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl")

@@ -90,7 +90,7 @@ def mean_top1_distance(scores, dist, groups) -> float:
 
 
 # ----------------------------------------------------------------------------- neural scorer
-def _build_net(d_in: int, c_in: int, hidden: int, use_points: bool):
+def _build_net(d_in: int, c_in: int, hidden: int, use_points: bool, wide_from: int = 0):
     import torch
     from torch import nn
 
@@ -103,13 +103,21 @@ def _build_net(d_in: int, c_in: int, hidden: int, use_points: bool):
             if use_points:
                 self.point = nn.Sequential(nn.Linear(c_in, 32), nn.ReLU(), nn.Linear(32, 64), nn.ReLU())
                 feat += 64
+                if wide_from:
+                    self.wide_point = nn.Sequential(nn.Linear(c_in, 32), nn.ReLU(), nn.Linear(32, 64), nn.ReLU())
+                    feat += 64
             self.head = nn.Sequential(nn.Linear(feat, hidden), nn.ReLU(), nn.Linear(hidden, 1))
 
         def forward(self, x, p=None):
             h = self.desc(x)
             if self.use_points:
-                # PointNet: shared per-point MLP, max-pool over the K points (empty slots are zeros)
-                h = torch.cat([h, self.point(p).max(dim=1).values], dim=1)
+                # PointNet: shared per-point MLP, max-pool over the K points (empty slots are zeros);
+                # with wide_from, rows from there on (the wide room context) get their own encoder
+                if wide_from:
+                    h = torch.cat([h, self.point(p[:, :wide_from]).max(dim=1).values,
+                                   self.wide_point(p[:, wide_from:]).max(dim=1).values], dim=1)
+                else:
+                    h = torch.cat([h, self.point(p).max(dim=1).values], dim=1)
             return self.head(h).squeeze(1)
 
     torch.manual_seed(0)
@@ -131,14 +139,18 @@ class CandidateScorer:
     (ListNet) loss: within each case, the softmax of the scores is pulled towards the softmax of the
     negative distances to the reference, so the nearest candidate ranks first.
 
+    ``wide_from`` > 0: the context rows from that index on (the wide room context, after the ``k``
+    local rows) get a PointNet of their own instead of being pooled with the local rows.
+
     Configuration lives in the constructor; ``fit`` learns the weights and the descriptor
     standardisation; nothing is global.
     """
 
     def __init__(self, hidden: int = 128, use_points: bool = True, epochs: int = 40, lr: float = 2e-3,
                  weight_decay: float = 1e-4, groups_per_batch: int = 32, temperature: float = 0.1,
-                 patience: int = 6, seed: int = 0, feature_names: tuple = ()):
+                 patience: int = 6, seed: int = 0, feature_names: tuple = (), wide_from: int = 0):
         self.hidden = hidden
+        self.wide_from = wide_from
         self.use_points = use_points
         self.epochs = epochs
         self.lr = lr
@@ -211,7 +223,9 @@ class CandidateScorer:
         torch.manual_seed(self.seed)
         self.mean_ = X.mean(0)
         self.std_ = X.std(0) + 1e-6
-        self.net_ = _build_net(X.shape[1], 0 if P is None else P.shape[2], self.hidden, self.use_points)
+        if self.wide_from and (P is None or not 0 < self.wide_from < P.shape[1]):
+            raise GopiInputError("P", f"wide_from={self.wide_from} needs context points with more rows than that")
+        self.net_ = _build_net(X.shape[1], 0 if P is None else P.shape[2], self.hidden, self.use_points, self.wide_from)
         torch.manual_seed(self.seed)
         for m in self.net_.modules():
             if isinstance(m, torch.nn.Linear):
@@ -274,7 +288,7 @@ class CandidateScorer:
         if self.net_ is None:
             raise GopiInputError("CandidateScorer", "not fitted: nothing to save")
         cfg = {k: getattr(self, k) for k in ("hidden", "use_points", "epochs", "lr", "weight_decay",
-                                              "groups_per_batch", "temperature", "patience", "seed")}
+                                              "groups_per_batch", "temperature", "patience", "seed", "wide_from")}
         cfg["feature_names"] = list(self.feature_names)
         return {"kind": "CandidateScorer", "config": cfg, "mean": self.mean_, "std": self.std_,
                 "d_in": int(len(self.mean_)), "c_in": int(self._c_in()), "state": self.net_.state_dict()}
@@ -307,7 +321,7 @@ class CandidateScorer:
             raise GopiInputError(where, "not a CandidateScorer weights file")
         m = cls(**blob["config"])
         m.mean_, m.std_ = np.asarray(blob["mean"]), np.asarray(blob["std"])
-        m.net_ = _build_net(blob["d_in"], blob["c_in"], m.hidden, m.use_points)
+        m.net_ = _build_net(blob["d_in"], blob["c_in"], m.hidden, m.use_points, m.wide_from)
         m.net_.load_state_dict(blob["state"])
         m.net_.eval()
         return m

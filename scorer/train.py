@@ -172,12 +172,13 @@ def plot_history(history, path) -> Path:
 
 def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 40, seed: int = 0,
                features: FeatureConfig = FeatureConfig(), progress: bool = True,
-               plain_yaw_weight: float = 0.1, hidden: int = 256) -> dict:
+               plain_yaw_weight: float = 0.1, hidden: int = 256, separate_wide: bool = False) -> dict:
     """Fit the neural scorer and the gradient-boosting ranker, choose each one's heuristic blend and
     evaluate both (and the heuristic) on val, save them under out_dir with a training curve and
     report.json; returns the report. ``plain_yaw_weight`` > 0 relabels both splits with that share
     of the plain (symmetry-ignoring) yaw error added (``label_distance``), before fitting and the
-    blend choice. ``hidden`` is the neural scorer's layer width."""
+    blend choice. ``hidden`` is the neural scorer's layer width; ``separate_wide`` gives the wide
+    room context (when ``features`` has one) its own point encoder (``CandidateScorer.wide_from``)."""
     from .ranker import LearnedRanker
 
     if plain_yaw_weight:
@@ -185,12 +186,13 @@ def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = feature_names(features)
+    wide_from = features.k if separate_wide and features.wide_k and "context" not in features.drop else 0
     report = {"n_train_cases": len(np.unique(train.groups)), "n_val_cases": len(np.unique(val.groups)),
-              "plain_yaw_weight": plain_yaw_weight, "hidden": hidden, "features": list(names),
+              "plain_yaw_weight": plain_yaw_weight, "hidden": hidden, "wide_from": wide_from, "features": list(names),
               "context": {k: v for k, v in features.to_json().items() if k != "descriptors"},
               "n_train_candidates": int(len(train.X)), "heuristic": selection_metrics(val.heur, val)}
     t0 = time.perf_counter()
-    nn = CandidateScorer(hidden=hidden, epochs=epochs, seed=seed, feature_names=names).fit(
+    nn = CandidateScorer(hidden=hidden, epochs=epochs, seed=seed, feature_names=names, wide_from=wide_from).fit(
         train.X, train.P, train.groups, train.dist, val.X, val.P, val.groups, val.dist, progress=progress)
     fit_s = time.perf_counter() - t0
     blend, blends = choose_blend(nn.score(val.X, val.P), val)

@@ -378,3 +378,17 @@ def test_train_ensemble_cli_chooses_a_blend_and_select_reads_the_ensemble(tmp_pa
     res = CliRunner().invoke(main, ["train", "ensemble", str(out), str(tmp_path / "wide.pt"), "--data", str(TINY),
                                     "--n-val", "2", "--out", str(tmp_path / "ens2" / "scorer.pt")])
     assert res.exit_code == 2 and "not an ensemble" in res.output
+
+
+def test_fit_models_separate_wide_gives_the_wide_rows_their_own_encoder(tmp_path):
+    from gopi_geo.scorer.ranker import LearnedRanker
+    from gopi_geo.scorer.train import collect, fit_models
+
+    fc = FeatureConfig(k=16, wide_k=8, wide_pool=64)
+    data = collect(sorted((TINY / "train").iterdir())[:2], seed=0, features=fc, workers=1, progress=False)
+    rep = fit_models(data, data, tmp_path, epochs=1, seed=0, features=fc, progress=False, hidden=8, separate_wide=True)
+    assert rep["wide_from"] == 16
+    r = LearnedRanker.load(tmp_path / "scorer.pt")
+    assert r.model.wide_from == 16 and hasattr(r.model.net_, "wide_point")
+    assert fit_models(data, data, tmp_path / "shared", epochs=1, seed=0, features=fc, progress=False,
+                      hidden=8)["wide_from"] == 0

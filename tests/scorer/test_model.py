@@ -131,3 +131,19 @@ def test_model_state_round_trips_and_names_a_wrong_kind():
         CandidateScorer.from_state(gb.state(), "blob")
     with pytest.raises(GopiInputError, match="^blob: not a GBRanker"):
         GBRanker.from_state(nn.state(), "blob")
+
+
+def test_separate_wide_encoder_reads_the_wide_rows_and_round_trips(tmp_path):
+    X, P, groups, dist = _toy(10, 6)
+    P = np.concatenate([P, np.ones_like(P[..., :1])], axis=2)  # 16 rows, 4 channels
+    m = CandidateScorer(hidden=8, epochs=2, seed=0, wide_from=10).fit(X, P, groups, dist)
+    assert hasattr(m.net_, "wide_point")
+    wide_moved = P.copy()
+    wide_moved[:, 10:, :3] += 5.0
+    assert not np.allclose(m.score(X, wide_moved), m.score(X, P))
+    m.save(tmp_path / "w.pt")
+    back = CandidateScorer.load(tmp_path / "w.pt")
+    assert back.wide_from == 10
+    np.testing.assert_array_equal(back.score(X, P), m.score(X, P))
+    with pytest.raises(GopiInputError, match="^P: wide_from=16"):
+        CandidateScorer(hidden=8, epochs=1, wide_from=16).fit(X, P, groups, dist)
