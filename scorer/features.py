@@ -14,6 +14,7 @@ scaled by 1 / wide_radius, and whose 5th channel is 1 on those rows.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -211,12 +212,23 @@ def feature_view(X: np.ndarray, P: np.ndarray, have: FeatureConfig, want: Featur
     """(X (N, D'), P (N, K', C')) of ``want`` out of descriptors X (N, D) and context points P
     (N, K, C) collected with ``have`` (``common_config``): the descriptor columns ``want`` reads, in
     its order, and its context rows (``context_view``)."""
-    names = feature_names(have)
-    missing = [c for c in feature_names(want) if c not in names]
-    if missing or X.shape[1] != len(names):
-        raise GopiInputError("features", f"descriptors {X.shape[1:]} collected with {have} lack {missing or want}")
-    cols = [names.index(c) for c in feature_names(want)]
+    cols, missing = _columns(have, want)
+    if missing or X.shape[1] != len(feature_names(have)):
+        raise GopiInputError("features", f"descriptors {X.shape[1:]} collected with {have} lack {list(missing) or want}")
     return X[:, cols], context_view(P, have, want)
+
+
+@lru_cache(maxsize=64)
+def _columns(have: FeatureConfig, want: FeatureConfig) -> tuple:
+    """(indices of ``want``'s descriptor columns among ``have``'s, the names ``have`` lacks): once per
+    pair, since an ensemble asks for every member on every case."""
+    names = feature_names(have)
+    missing = tuple(c for c in feature_names(want) if c not in names)
+    if missing:
+        return None, missing
+    cols = np.array([names.index(c) for c in feature_names(want)], np.int64)
+    cols.flags.writeable = False  # shared by every caller of the cache
+    return cols, missing
 
 
 def candidate_features(cs, config: FeatureConfig = FeatureConfig()) -> tuple[np.ndarray, np.ndarray]:

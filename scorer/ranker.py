@@ -62,28 +62,51 @@ class LearnedRanker:
 
     def save(self, path) -> None:
         """Write the model (``path``) and its feature config (``path`` + ".json")."""
-        path = Path(path)
         self.model.save(path)
-        meta = {"model": type(self.model).__name__, "features": self.features.to_json(),
-                "heuristic_blend": self.heuristic_blend}
-        Path(str(path) + ".json").write_text(json.dumps(meta, indent=2))
+        _write_meta(path, {"model": type(self.model).__name__, "features": self.features.to_json(),
+                           "heuristic_blend": self.heuristic_blend})
 
     @classmethod
     def load(cls, path) -> "LearnedRanker":
         """Read a ranker written by ``save``."""
-        path = Path(path)
-        meta_path = Path(str(path) + ".json")
-        if not path.is_file() or not meta_path.is_file():
-            raise GopiInputError(str(path), "ranker weights (and their .json) are missing; train one with "
-                                            "`gopi-geo train scorer`")
-        meta = json.loads(meta_path.read_text())
+        return cls._from_meta(path, _read_meta(path))
+
+    @classmethod
+    def _from_meta(cls, path, meta: dict) -> "LearnedRanker":
         if meta.get("model") == "RankerEnsemble":
             raise GopiInputError(str(path), "is a ranker ensemble: read it with load_ranker")
-        kind = _MODEL_KINDS.get(meta.get("model"))
-        if kind is None:
-            raise GopiInputError(str(meta_path), f"unknown model kind {meta.get('model')!r}")
+        kind = _model_kind(meta.get("model"), path)
         fc = FeatureConfig.from_json(meta.get("features", {}))
         return cls(kind.load(path), fc, float(meta.get("heuristic_blend", 0.0)))
+
+
+def _meta_path(path) -> Path:
+    return Path(str(path) + ".json")
+
+
+def _write_meta(path, meta: dict) -> None:
+    _meta_path(path).write_text(json.dumps(meta, indent=2))
+
+
+def _read_meta(path) -> dict:
+    """The .json beside a ranker's weights file ``path``; a GopiInputError when either is missing or
+    the .json is not JSON."""
+    meta_path = _meta_path(path)
+    if not Path(path).is_file() or not meta_path.is_file():
+        raise GopiInputError(str(path), "ranker weights (and their .json) are missing; train one with "
+                                        "`gopi-geo train scorer`")
+    try:
+        return json.loads(meta_path.read_text())
+    except json.JSONDecodeError as e:
+        raise GopiInputError(str(meta_path), f"not valid JSON: {e}") from None
+
+
+def _model_kind(name, path):
+    """The model class saved under ``name`` in the .json of ``path``."""
+    kind = _MODEL_KINDS.get(name)
+    if kind is None:
+        raise GopiInputError(str(_meta_path(path)), f"unknown model kind {name!r}")
+    return kind
 
 
 def _blend(ranker, cs, heuristic):
@@ -136,43 +159,34 @@ class RankerEnsemble:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         torch.save({"kind": "RankerEnsemble", "members": [m.model.state() for m in self.members]}, path)
-        meta = {"model": "RankerEnsemble", "features": self.features.to_json(), "heuristic_blend": self.heuristic_blend,
-                "members": [{"model": type(m.model).__name__, "features": m.features.to_json()} for m in self.members]}
-        Path(str(path) + ".json").write_text(json.dumps(meta, indent=2))
+        _write_meta(path, {"model": "RankerEnsemble", "features": self.features.to_json(),
+                           "heuristic_blend": self.heuristic_blend,
+                           "members": [{"model": type(m.model).__name__, "features": m.features.to_json()}
+                                       for m in self.members]})
 
     @classmethod
     def load(cls, path) -> "RankerEnsemble":
         """Read an ensemble written by ``save``."""
+        return cls._from_meta(path, _read_meta(path))
+
+    @classmethod
+    def _from_meta(cls, path, meta: dict) -> "RankerEnsemble":
         import torch
 
-        path = Path(path)
-        meta_path = Path(str(path) + ".json")
-        if not path.is_file() or not meta_path.is_file():
-            raise GopiInputError(str(path), "ensemble weights (and their .json) are missing")
-        meta = json.loads(meta_path.read_text())
         blob = torch.load(path, map_location="cpu", weights_only=False)
         if meta.get("model") != "RankerEnsemble" or not isinstance(blob, dict) or blob.get("kind") != "RankerEnsemble" \
                 or len(blob.get("members", ())) != len(meta.get("members", ())):
             raise GopiInputError(str(path), "not a ranker ensemble file")
-        members = []
-        for state, m in zip(blob["members"], meta["members"]):
-            kind = _MODEL_KINDS.get(m.get("model"))
-            if kind is None:
-                raise GopiInputError(str(meta_path), f"unknown member model kind {m.get('model')!r}")
-            members.append(LearnedRanker(kind.from_state(state, str(path)), FeatureConfig.from_json(m["features"])))
+        members = [LearnedRanker(_model_kind(m.get("model"), path).from_state(state, str(path)),
+                                 FeatureConfig.from_json(m["features"]))
+                   for state, m in zip(blob["members"], meta["members"])]
         return cls(members, float(meta.get("heuristic_blend", 0.0)))
 
 
 def load_ranker(path):
     """A LearnedRanker or RankerEnsemble written by their ``save`` (the .json says which)."""
-    meta_path = Path(str(path) + ".json")
-    if meta_path.is_file():
-        try:
-            if json.loads(meta_path.read_text()).get("model") == "RankerEnsemble":
-                return RankerEnsemble.load(path)
-        except json.JSONDecodeError as e:
-            raise GopiInputError(str(meta_path), f"not valid JSON: {e}") from None
-    return LearnedRanker.load(path)
+    meta = _read_meta(path)
+    return (RankerEnsemble if meta.get("model") == "RankerEnsemble" else LearnedRanker)._from_meta(path, meta)
 
 
 @lru_cache(maxsize=2)

@@ -186,7 +186,7 @@ def fit_models(train: CandidateData, val: CandidateData, out_dir, epochs: int = 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = feature_names(features)
-    wide_from = features.k if separate_wide and features.wide_k and "context" not in features.drop else 0
+    wide_from = features.k if separate_wide and features.wide_k else 0
     report = {"n_train_cases": len(np.unique(train.groups)), "n_val_cases": len(np.unique(val.groups)),
               "plain_yaw_weight": plain_yaw_weight, "hidden": hidden, "wide_from": wide_from, "features": list(names),
               "context": {k: v for k, v in features.to_json().items() if k != "descriptors"},
