@@ -33,6 +33,23 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
     return out
 
 
+def _val_candidates(data: Path, n_val: int, cache: Path, seed: int, workers: int, features, plain_yaw_weight: float):
+    """``_split_candidates`` of the val split, relabelled with ``plain_yaw_weight`` when it is > 0 (the
+    labels `train scorer` fits to)."""
+    val = _split_candidates(data, "val", n_val, cache, seed, workers, features)
+    return val.relabelled(plain_yaw_weight=plain_yaw_weight) if plain_yaw_weight else val
+
+
+def _install(src: Path, dst: Path) -> None:
+    """Copy the ranker weights ``src`` and their .json over ``dst`` (a shipped ranker)."""
+    import shutil
+
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy(src, dst)
+    shutil.copy(str(src) + ".json", str(dst) + ".json")
+    click.echo(f"installed {src} as {dst}")
+
+
 # options that `train scorer` and `train blend` share
 _data_option = click.option("--data", required=True, type=click.Path(path_type=Path, exists=True), help="benchmark folder")
 _n_val_option = click.option("--n-val", default=0, show_default=True, type=click.IntRange(0),
@@ -65,7 +82,6 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, se
     """Train the candidate scorer (neural and gradient-boosting) on DATA's train split, early-stopping
     and selecting on its val split; writes models, training_curve.png and report.json to OUT."""
     import json
-    import shutil
 
     from .features import FeatureConfig
     from .ranker import DEFAULT_MODEL, GB_MODEL
@@ -79,12 +95,9 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, se
                      hidden=hidden, separate_wide=separate_wide)
     click.echo(json.dumps(rep, indent=2))
     if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
-        src = out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl")
-        DEFAULT_MODEL.parent.mkdir(parents=True, exist_ok=True)
-        for a, b in ((src, DEFAULT_MODEL), (out / "gb_ranker.pkl", GB_MODEL)):
-            shutil.copy(a, b)
-            shutil.copy(str(a) + ".json", str(b) + ".json")
-            click.echo(f"installed {a} as {b}")
+        _install(out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl"), DEFAULT_MODEL)
+        _install(out / "gb_ranker.pkl", GB_MODEL)
+
 
 def _common_features(rankers):
     """The one candidate collection (``features.common_config``) that serves all ``rankers``
@@ -122,15 +135,13 @@ def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
     0, 0.25, 0.5, 1 and 2, and the weight with the smallest mean distance of the pick is kept."""
     import json
 
-    from .ranker import DEFAULT_MODEL, GB_MODEL, load_ranker
+    from .ranker import DEFAULT_MODEL, GB_MODEL, _read_meta, _write_meta, load_ranker
     from .train import choose_blend
 
     rankers = {"default": (DEFAULT_MODEL, load_ranker(DEFAULT_MODEL)), "gb": (GB_MODEL, load_ranker(GB_MODEL))}
     base = _common_features([r for _, r in rankers.values()])
     out.mkdir(parents=True, exist_ok=True)
-    val = _split_candidates(data, "val", n_val, out / "candidates_val.npz", seed, workers, base)
-    if plain_yaw_weight:
-        val = val.relabelled(plain_yaw_weight=plain_yaw_weight)
+    val = _val_candidates(data, n_val, out / "candidates_val.npz", seed, workers, base, plain_yaw_weight)
     report = {}
     for name, (path, r) in rankers.items():
         blend, table = choose_blend(_model_scores(r, val, base), val)
@@ -139,11 +150,8 @@ def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
             f"{b}: dist {m['mean_pick_dist']:.3f} trans {100 * m['trans@0.3']:.1f} yaw {100 * m['yaw@10']:.1f} "
             f"yaw_sym {100 * m['yaw_sym@10']:.1f}" for b, m in table.items()))
         if install:
-            meta_path = Path(str(path) + ".json")
-            meta = json.loads(meta_path.read_text())
-            meta["heuristic_blend"] = blend
-            meta_path.write_text(json.dumps(meta, indent=2))
-            click.echo(f"installed heuristic_blend {blend} in {meta_path}")
+            _write_meta(path, _read_meta(path) | {"heuristic_blend": blend})
+            click.echo(f"installed heuristic_blend {blend} in {path}.json")
     (out / "report.json").write_text(json.dumps(report, indent=2))
 
 
@@ -171,9 +179,9 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
     out.mkdir(parents=True, exist_ok=True)
     vals = {}
     for i, d in enumerate(datas):
-        v = _split_candidates(d, "val", n_val, out / f"candidates_val_{i}_{d.name}.npz", seed, workers, base)
         label = str(d) if datas.count(d) == 1 else f"{d} ({i})"
-        vals[label] = v.relabelled(plain_yaw_weight=plain_yaw_weight) if plain_yaw_weight else v
+        vals[label] = _val_candidates(d, n_val, out / f"candidates_val_{i}_{d.name}.npz", seed, workers, base,
+                                      plain_yaw_weight)
     report = {"data": list(vals), "rankers": {}}
     for path, r in zip(rankers, loaded):
         per = {}
@@ -207,7 +215,8 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
     does for one model; the candidates are collected once (cached beside OUT) with the features
     all members can read."""
     import json
-    import shutil
+
+    from gopi_geo.errors import GopiInputError
 
     from .ranker import DEFAULT_MODEL, LearnedRanker, RankerEnsemble, load_ranker
     from .train import choose_blend
@@ -215,13 +224,13 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
     loaded = [load_ranker(p) for p in members]
     if not all(isinstance(r, LearnedRanker) for r in loaded):
         raise click.UsageError("every member must be a single ranker (scorer.pt / gb_ranker.pkl), not an ensemble")
-    base = _common_features(loaded)
-    ens = RankerEnsemble(loaded)
+    try:  # members that cannot share one candidate collection (``features.common_config``)
+        ens = RankerEnsemble(loaded)
+    except GopiInputError as e:
+        raise click.UsageError(str(e)) from None
     out.parent.mkdir(parents=True, exist_ok=True)
-    val = _split_candidates(data, "val", n_val, out.parent / "candidates_val.npz", seed, workers, base)
-    if plain_yaw_weight:
-        val = val.relabelled(plain_yaw_weight=plain_yaw_weight)
-    ens.heuristic_blend, table = choose_blend(_model_scores(ens, val, base), val)
+    val = _val_candidates(data, n_val, out.parent / "candidates_val.npz", seed, workers, ens.features, plain_yaw_weight)
+    ens.heuristic_blend, table = choose_blend(_model_scores(ens, val, ens.features), val)
     ens.save(out)
     click.echo(f"ensemble of {len(loaded)}: heuristic_blend {ens.heuristic_blend} " + ", ".join(
         f"{b}: dist {m['mean_pick_dist']:.4f} yaw {100 * m['yaw@10']:.1f}" for b, m in table.items()))
@@ -229,6 +238,4 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
     Path(str(out.with_suffix("")) + "_report.json").write_text(json.dumps(report, indent=2))
     click.echo(f"wrote {out}")
     if install:
-        for a, b in ((out, DEFAULT_MODEL), (Path(str(out) + ".json"), Path(str(DEFAULT_MODEL) + ".json"))):
-            shutil.copy(a, b)
-        click.echo(f"installed {out} as {DEFAULT_MODEL}")
+        _install(out, DEFAULT_MODEL)
