@@ -36,8 +36,9 @@ def _drop(data, group: str, features):
     elif group == "wide_context":
         P = P.copy()
         P[:, features.k:] = 0.0
-    return CandidateData(X, P, data.groups, data.dist, data.heur, data.feasible, data.cases, data.e_t, data.e_yaw,
-                         data.e_yaw_sym)
+    from dataclasses import replace
+
+    return replace(data, X=X, P=P)
 
 
 def main(argv=None):
@@ -64,8 +65,7 @@ def main(argv=None):
     train = CandidateData.load(cache / "candidates_train.npz")
     if args.n_train:
         keep = train.groups < args.n_train
-        train = CandidateData(*(getattr(train, k)[keep] for k in ("X", "P", "groups", "dist", "heur", "feasible")),
-                              train.cases[: args.n_train], *(getattr(train, k)[keep] for k in ("e_t", "e_yaw", "e_yaw_sym")))
+        train = train.subset(keep, train.cases[: args.n_train])
     val = CandidateData.load(cache / "candidates_val.npz")
     tpath = cache / f"candidates_{Path(args.data).name}_{args.split}{args.limit or ''}.npz"
     if tpath.is_file():

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from gopi_geo.errors import GopiInputError
+from gopi_geo.io.cases import list_cases
 from gopi_geo.types import Placement
 
 from . import metrics as M
@@ -42,7 +43,9 @@ GT = "gt"
 @dataclass(frozen=True)
 class CompareConfig:
     """workers: parallel worker processes (0 = run in this process, no isolation); timeout_s: per-case
-    limit on the method call; seed: passed to every method call; limit: at most this many cases (None =
+    limit on the method call; seed, k (alternatives; None = the method's default) and weights (a
+    trained ranker's path, for a learned method; None = the shipped one): passed to every method
+    call; limit: at most this many cases (None =
     all); metric: how measurements are made; tasks_per_worker: cases a worker process runs before it is
     replaced (None = it lives for the whole run, so a method's models load once per worker, as in
     `gopi-geo place`; 1 = a fresh process per case)."""
@@ -50,46 +53,11 @@ class CompareConfig:
     workers: int = 2
     timeout_s: float = 120.0
     seed: int = 0
+    k: int | None = None
+    weights: str | None = None
     limit: int | None = None
     tasks_per_worker: int | None = None
     metric: M.MetricConfig = field(default_factory=M.MetricConfig)
-
-
-# ----------------------------------------------------------------------------- cases
-def _is_case(p: Path) -> bool:
-    return (p / "scene").is_dir() and (p / "furniture").is_dir()
-
-
-def list_cases(data, split: str) -> list[Path]:
-    """Case folders of ``split`` under ``data``, sorted.
-
-    Looks for, in order: ``data/manifest.json`` holding ``{"splits": {split: [case paths relative to
-    data]}}`` (or ``{split: [...]}``); the case folders directly under ``data/split/``; the case folders
-    directly under ``data`` (a folder of cases without splits).
-    """
-    d = Path(data)
-    if not d.is_dir():
-        raise GopiInputError(str(d), "data folder is missing")
-    man = d / "manifest.json"
-    if man.is_file():
-        m = json.loads(man.read_text())
-        splits = m.get("splits", m)
-        if split not in splits:
-            raise GopiInputError(str(man), f"no split {split!r}; has {', '.join(map(str, splits))}")
-        entries = splits[split]
-        if isinstance(entries, dict):  # {"cases": [...]} or {name: ...}
-            entries = entries.get("cases", list(entries))
-        cases = [d / str(e["path"] if isinstance(e, dict) else e) for e in entries]
-        missing = [c for c in cases if not _is_case(c)]
-        if missing:
-            raise GopiInputError(str(man), f"{len(missing)} listed cases are missing, e.g. {missing[0]}")
-        return sorted(cases)
-    for base in (d / split, d):
-        if base.is_dir():
-            cases = sorted(p for p in base.iterdir() if p.is_dir() and _is_case(p))
-            if cases:
-                return cases
-    raise GopiInputError(str(d), f"no cases for split {split!r} (no manifest.json, no case folders in {d / split} or {d})")
 
 
 def _case_key(case_dir: Path, data: Path) -> str:
@@ -124,7 +92,7 @@ def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dic
     rss_delta_mb, category, support, room_type, open_mask, measured (metrics.measure dict or None)}.
     """
     from gopi_geo.io import load_case, load_reference
-    from gopi_geo.methods import get_method
+    from gopi_geo.methods import run_method
 
     rec = {"method": method, "case": key, "status": "ok", "error": None, "latency_s": None, "load_s": None,
            "category": None, "support": None, "room_type": None, "open_mask": None, "measured": None}
@@ -141,21 +109,19 @@ def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dic
             placement = Placement(ref.pose, 1.0, GT)
             rec["latency_s"] = time.perf_counter() - t0
         else:
-            fn = get_method(method)
             timed = threading.current_thread() is threading.main_thread()  # signals need the main thread
             if timed:
                 old = signal.signal(signal.SIGALRM, _alarm)
                 signal.setitimer(signal.ITIMER_REAL, cfg.timeout_s)
             try:
                 t0 = time.perf_counter()
-                placement = fn(case.scene, case.furniture, cfg.seed)
+                placement = run_method(method, case.scene, case.furniture, seed=cfg.seed, k=cfg.k,
+                                       weights=cfg.weights)
                 rec["latency_s"] = time.perf_counter() - t0
             finally:
                 if timed:
                     signal.setitimer(signal.ITIMER_REAL, 0)
                     signal.signal(signal.SIGALRM, old)
-            if not isinstance(placement, Placement):
-                raise TypeError(f"method returned {type(placement).__name__}, not a Placement")
     except _Timeout:
         rec.update(status="timeout", error=f"timed out after {cfg.timeout_s:g} s")
         placement = None

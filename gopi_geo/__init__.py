@@ -1,23 +1,27 @@
 """gopi-geo: where, in 3D, does this piece of furniture go in this photo?
 
-Public API (frames and units: world z up, OpenCV camera, metres, radians). The placer names
-(place, place_case, Placer, PlacerConfig) import the geometry stack lazily on first use.
+Public API (frames and units: world z up, OpenCV camera, metres, radians). ``Placer`` imports the
+geometry stack lazily on first use.
 """
+from .api import place, place_case
+from .config import (CandidateConfig, CheckConfig, DescriptorConfig, FrustumConfig, FurnitureConfig, HeuristicWeights,
+                     PlacerConfig, RankConfig, SceneConfig, SupportConfig, WallConfig)
 from .errors import GopiInputError
 from .io import Case, Reference, load_case, load_reference, save_case
+from .methods import available_methods, register
 from .types import Camera, Candidate, FurniturePrior, FurnitureView, Placement, Pose, SceneObservation, wrap_angle
 
 __version__ = "0.1.0"
 __all__ = ["GopiInputError", "Camera", "Pose", "SceneObservation", "FurnitureView", "FurniturePrior", "Placement",
            "Candidate", "Case", "Reference", "load_case", "save_case", "load_reference", "wrap_angle", "place",
-           "place_case", "Placer", "PlacerConfig"]
-
-_LAZY = {"place", "place_case", "Placer", "PlacerConfig"}
+           "place_case", "available_methods", "register", "Placer", "PlacerConfig", "SceneConfig", "SupportConfig",
+           "WallConfig", "FrustumConfig", "FurnitureConfig", "CheckConfig", "CandidateConfig", "DescriptorConfig",
+           "RankConfig", "HeuristicWeights"]
 
 
 def __getattr__(name):
-    if name in _LAZY:
-        from . import placer
+    if name == "Placer":
+        from .placer import Placer
 
-        return getattr(placer, name)
+        return Placer
     raise AttributeError(f"module 'gopi_geo' has no attribute {name!r}")

@@ -1,44 +1,48 @@
-"""The method registry: placement methods plug into the benchmark (and the CLI) by name.
+"""The method registry: placement methods plug into the API, the CLI and the benchmark by name.
 
-A method is a callable ``(scene: SceneObservation, furniture: FurniturePrior, seed: int) -> Placement``.
-It must be deterministic for a given seed and must never read the case's reference.json.
+A method is a callable ``fn(scene, furniture, *, seed=0, k=None, config=None, weights=None) ->
+Placement``: deterministic for a given seed, never reading the case's reference.json; ``k`` is the
+number of alternatives (None: the method's default), ``config`` a ``PlacerConfig`` (None: the
+defaults), ``weights`` a path to learned weights (a method without any refuses one).
 
-- ``register("name")(fn)`` (decorator) or ``register_method("name", fn)`` registers one explicitly;
-- built-in methods are listed in ``BUILTIN`` as ``"module:function"`` strings and imported only when
-  first asked for, so ``import gopi_geo.methods`` stays light;
-- ``get_method(name)`` returns the callable; a name of the form ``"package.module:function"`` is also
-  accepted and imported directly;
-- ``available_methods()`` lists the names.
+Where methods come from, without importing any of them until asked for:
+- the core's own, ``CORE`` ("module:function" strings): ``trivial`` and ``geo``;
+- the entry-point group ``gopi_geo.methods`` of any installed package: the learned methods are
+  registered there by the package that defines them (``geo+scorer``, ``geo+gb`` by gopi_geo.scorer
+  in pyproject.toml), and a user's package can add its own the same way;
+- ``register("name")(fn)`` / ``register_method("name", fn)`` at run time (overrides the others).
 
-``gt`` (the reference pose) is not a method: ``gopi_geo.bench.compare`` scores it from reference.json,
-which no method may read.
-
-This module also holds the ``trivial`` baseline (frustum centre on the floor, facing the camera).
+``gt`` (the reference pose) is not a method: the benchmark scores it from reference.json.
 """
 from __future__ import annotations
 
 import importlib
-import math
+import time
+from functools import lru_cache
 from typing import Callable
 
-import numpy as np
-
 from .errors import GopiInputError
-from .types import FurniturePrior, Placement, Pose, SceneObservation
+from .types import FurniturePrior, Placement, SceneObservation
 
-Method = Callable[[SceneObservation, FurniturePrior, int], Placement]
-
-# name -> "module:function", imported lazily. Placer / scorer / learned variants add theirs here
-# (or call register_method from their own module).
-BUILTIN = {
-    "trivial": "gopi_geo.methods:trivial",
+Method = Callable[..., Placement]
+ENTRY_POINT_GROUP = "gopi_geo.methods"
+CORE = {
+    "trivial": "gopi_geo.placer.trivial:trivial",
     "geo": "gopi_geo.placer.methods:geo",
-    "geo+scorer": "gopi_geo.placer.methods:geo_scorer",
-    "geo+gb": "gopi_geo.placer.methods:geo_gb",
 }
-
 # the one piece of module-level mutable state the registry needs: explicit registrations
 _REGISTERED: dict[str, Method] = {}
+
+
+@lru_cache(maxsize=1)
+def _entry_points() -> dict[str, str]:
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep.value for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _specs() -> dict[str, str]:
+    return {**_entry_points(), **CORE}
 
 
 def register_method(name: str, fn: Method) -> Method:
@@ -54,7 +58,7 @@ def register_method(name: str, fn: Method) -> Method:
 
 
 def register(name: str):
-    """Decorator form of ``register_method``: ``@register("mine") def mine(scene, furniture, seed): ...``."""
+    """Decorator form of ``register_method``: ``@register("mine") def mine(scene, furniture, *, seed=0, ...)``."""
     def deco(fn: Method) -> Method:
         return register_method(name, fn)
     return deco
@@ -72,59 +76,32 @@ def _import(spec: str, name: str) -> Method:
 
 
 def get_method(name: str) -> Method:
-    """The method registered (or built in) under ``name``, or importable as ``"module:function"``."""
+    """The method registered under ``name``, or importable as ``"package.module:function"``."""
     if name in _REGISTERED:
         return _REGISTERED[name]
-    if name in BUILTIN:
-        return _import(BUILTIN[name], name)
-    if ":" in name:
+    specs = _specs()
+    if name in specs:
+        return _import(specs[name], name)
+    if isinstance(name, str) and ":" in name:
         return _import(name, name)
     raise GopiInputError("method", f"unknown method {name!r}; known: {', '.join(available_methods())} "
                                    "(or give 'package.module:function')")
 
 
 def available_methods() -> list[str]:
-    """Sorted names of the built-in and registered methods (without importing any of them)."""
-    return sorted(set(BUILTIN) | set(_REGISTERED))
+    """Sorted names of every registered method (without importing any of them)."""
+    return sorted(set(_specs()) | set(_REGISTERED))
 
 
-# ----------------------------------------------------------------------------- the trivial baseline
-def _support_heights(scene: SceneObservation, xy: np.ndarray, seed: int) -> tuple[float, float]:
-    """Floor and ceiling heights (world z, metres) at world ``xy`` (2,), from the scene points outside M
-    (``gopi_geo.geometry.planes.fit_support_planes`` on a fixed-stride subsample of <= 20,000 points)."""
-    from .geometry.planes import fit_support_planes
-
-    pts, _, _ = scene.camera.backproject_depth(scene.depth, ~scene.mask)
-    if len(pts) == 0:
-        raise GopiInputError("scene.depth", "no valid depth outside the mask")
-    planes = fit_support_planes(pts[:: max(1, len(pts) // 20_000)], scene.camera.center, np.random.default_rng(seed))
-    return float(planes.floor_z(xy)), float(planes.ceiling_z(xy))
-
-
-def trivial(scene: SceneObservation, furniture: FurniturePrior, seed: int = 0) -> Placement:
-    """The trivial baseline: the frustum centre of M on the floor (or hanging from the ceiling), facing
-    the camera.
-
-    The frustum centre is the point on the ray through the centre of M's bounding rectangle at the median
-    valid scene depth of a band of pixels around M (how far the frustum reaches); its z is replaced by the
-    floor height there (floor objects) or the ceiling height minus the furniture height (ceiling objects),
-    from the geometry module's floor/ceiling fit (``_support_heights``). The yaw turns the front (+x)
-    toward the camera centre in xy. Deterministic for a given seed (the fit's RANSAC).
-    """
-    u0, v0, u1, v1 = scene.mask_rect
-    H, W = scene.depth.shape
-    b = max(4, int(0.15 * max(u1 - u0, v1 - v0)))
-    band = np.zeros((H, W), bool)
-    band[max(v0 - b, 0):v1 + b + 1, max(u0 - b, 0):u1 + b + 1] = True
-    band &= ~scene.mask & (scene.depth > 0)
-    depths = scene.depth[band]
-    if len(depths) == 0:
-        depths = scene.depth[scene.depth > 0]
-    d = float(np.median(depths)) if len(depths) else 3.0
-    c = scene.camera.backproject(np.array([(u0 + u1) / 2.0, (v0 + v1) / 2.0]), np.array(d))
-    floor_z, ceil_z = _support_heights(scene, c[:2], seed)
-    z = ceil_z - furniture.height if furniture.support == "ceiling" else floor_z
-    to_cam = scene.camera.center[:2] - c[:2]
-    yaw = math.atan2(to_cam[1], to_cam[0])
-    pose = Pose([c[0], c[1], z], yaw)
-    return Placement(pose, 0.0, "trivial", extra={"floor_z": floor_z, "ceiling_z": ceil_z, "frustum_depth": d})
+def run_method(name: str, scene: SceneObservation, furniture: FurniturePrior, *, seed: int = 0, k: int | None = None,
+               config=None, weights=None) -> Placement:
+    """Run the method ``name`` with every option passed through (none is dropped)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise GopiInputError("seed", f"must be an integer >= 0, got {seed!r}")
+    fn = get_method(name)
+    t0 = time.perf_counter()
+    out = fn(scene, furniture, seed=seed, k=k, config=config, weights=weights)
+    if not isinstance(out, Placement):
+        raise GopiInputError(f"method {name}", f"returned {type(out).__name__}, not a Placement")
+    out.timing_s.setdefault("total", time.perf_counter() - t0)  # every placement reports its time
+    return out

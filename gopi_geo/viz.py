@@ -5,6 +5,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import CheckConfig
+
+# the furniture points drawn are z-buffered as the frustum check does
+VISIBILITY_EPS = CheckConfig().zbuffer_eps
+
 
 def _plt():
     import matplotlib
@@ -73,12 +78,11 @@ def _footprint(pose, bounds) -> np.ndarray:
     return pose.transform(c)[:, :2]
 
 
-def plot_placement(scene, furniture, placement, path, candidates=None, scores=None, dpi: int = 100) -> Path:
+def plot_placement(scene, furniture, placement, path, dpi: int = 100) -> Path:
     """Write a PNG of a placement: left, the RGB with M outlined and the posed furniture's visible
-    points overlaid; right, a top-down plan with the observed points, detected walls, the frustum's
-    footprint, the checked candidates coloured by ranking score, the alternatives and the chosen pose.
-
-    candidates: an optional placer CandidateSet (gives walls, frustum and candidates); scores (N,).
+    points overlaid; right, a top-down plan with the observed points, the alternatives and the chosen
+    pose, plus, when the placement carries its ``trace`` (the geometry-first methods do), the
+    detected walls, the frustum's footprint and the checked candidates coloured by ranking score.
     """
     plt = _plt()
     from .geometry.projection import zbuffer_visibility as zvis
@@ -89,7 +93,7 @@ def plot_placement(scene, furniture, placement, path, candidates=None, scores=No
     ax = axs[0]
     ax.imshow(scene.rgb)
     W = pose.transform(furniture.points[:: max(1, len(furniture.points) // 6000)])
-    vis, pix, ok, _ = zvis(cam, W[None], scene.depth, scene.mask)
+    vis, pix, ok, _ = zvis(cam, W[None], scene.depth, scene.mask, VISIBILITY_EPS)
     vis, pix = vis[0], pix[0]
     cols = furniture.colors[:: max(1, len(furniture.points) // 6000)]
     ax.scatter(pix[vis] % cam.width, pix[vis] // cam.width, c=cols[vis] / 255.0, s=2, alpha=0.8)
@@ -105,13 +109,11 @@ def plot_placement(scene, furniture, placement, path, candidates=None, scores=No
     P = P[:: max(1, len(P) // 20000)]
     z = P[:, 2]
     ax.scatter(P[:, 0], P[:, 1], c=z, cmap="Greys", vmin=z.min() - 0.5 * np.ptp(z), vmax=z.max(), s=0.3, alpha=0.5)
-    if candidates is not None:
-        g = candidates.geom
+    trace = placement.trace
+    if trace is not None and trace.geometry is not None:
+        g = trace.geometry
         for w in g.walls:
-            n = w.plane[:2] / np.linalg.norm(w.plane[:2])
-            u = np.array([-n[1], n[0]])
-            base = -w.plane[3] / np.linalg.norm(w.plane[:2]) * n
-            seg = np.stack([base + w.extent[0] * u, base + w.extent[1] * u])
+            seg = w.segment_xy()
             ax.plot(seg[:, 0], seg[:, 1], color="tab:red", lw=2.5)
         fr = g.frustum
         for z in (fr.z_near, fr.z_far):
@@ -120,7 +122,8 @@ def plot_placement(scene, furniture, placement, path, candidates=None, scores=No
         for r in fr.rays:
             seg = np.stack([fr.center + fr.z_near * r, fr.center + fr.z_far * r])
             ax.plot(seg[:, 0], seg[:, 1], color="tab:orange", lw=0.8, ls="--")
-        sc = ax.scatter(candidates.t[:, 0], candidates.t[:, 1], c=scores, cmap="viridis", s=10, zorder=3)
+    if trace is not None:
+        sc = ax.scatter(trace.t[:, 0], trace.t[:, 1], c=trace.score, cmap="viridis", s=10, zorder=3)
         fig.colorbar(sc, ax=ax, fraction=0.046, label="candidate score")
     for alt in placement.alternatives:
         ax.plot(*_footprint(alt.pose, furniture.bounds).T, color="tab:blue", lw=0.8, alpha=0.7)

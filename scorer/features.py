@@ -18,7 +18,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from gopi_geo.categories import CATEGORIES
 from gopi_geo.errors import GopiInputError
+from gopi_geo.transforms import rotate_xy
 
 # the placer's descriptor names, grouped for the ablation study
 DESCRIPTOR_GROUPS = {
@@ -34,9 +36,6 @@ DESCRIPTORS = tuple(n for g in DESCRIPTOR_GROUPS.values() for n in g)
 # faces_nearest_furniture) existed (their .json has no "descriptors" list): kept so those weights
 # still load and score the same
 DESCRIPTORS_V1 = tuple(n for n in DESCRIPTORS if n not in ("furniture_ahead", "furniture_behind", "faces_nearest_furniture"))
-CATEGORIES = ("bed", "nightstand", "wardrobe", "dresser", "desk", "chair", "office_chair", "armchair", "sofa",
-              "coffee_table", "tv_stand", "dining_table", "round_table", "bookshelf", "cabinet", "ceiling_lamp",
-              "floor_lamp")
 
 
 WIDE_FIELDS = ("wide_k", "wide_radius", "wide_voxel", "wide_pool")
@@ -156,8 +155,9 @@ def _points_in_frame(cs, P: np.ndarray, k: int, radius: float, pool: int = 0) ->
     c, s = np.cos(cs.yaw)[:, None], np.sin(cs.yaw)[:, None]
     floor = cs.geom.support.floor_z(cs.t[:, :2])[:, None]
     m = rel.shape[1]
-    out[:, :m, 0] = (c * rel[..., 0] + s * rel[..., 1]) / radius
-    out[:, :m, 1] = (-s * rel[..., 0] + c * rel[..., 1]) / radius
+    x, y = rotate_xy(rel[..., 0], rel[..., 1], c, -s)  # world offsets into the candidate's frame
+    out[:, :m, 0] = x / radius
+    out[:, :m, 1] = y / radius
     out[:, :m, 2] = (Q[..., 2] - floor) / radius
     out[:, :m, 3] = 1.0
     out[:, :m][~ok] = 0.0
@@ -237,23 +237,12 @@ def candidate_features(cs, config: FeatureConfig = FeatureConfig()) -> tuple[np.
     return descriptor_matrix(cs, config), local_context(cs, config)
 
 
-def pose_distance(t: np.ndarray, yaw: np.ndarray, ref_t: np.ndarray, ref_yaw: float, symmetry: int = 1,
-                  yaw_weight: float = 0.3, plain_yaw_weight: float = 0.0) -> np.ndarray:
-    """Training label (N,): translation error (metres) + yaw_weight * symmetry-aware yaw error
-    (radians) + plain_yaw_weight * yaw error ignoring the symmetry (radians). symmetry: 1 none, 2
-    (180 degrees), 4 (90 degrees), 0 (rotationally symmetric). A small ``plain_yaw_weight`` breaks
-    the tie between a symmetric object's equivalent yaws in favour of the reference's own."""
-    from gopi_geo.bench.metrics import yaw_error
-
-    e_t = np.linalg.norm(np.asarray(t) - ref_t, axis=1)
-    return label_distance(e_t, np.degrees(yaw_error(yaw, ref_yaw, 1)), np.degrees(yaw_error(yaw, ref_yaw, symmetry)),
-                          yaw_weight, plain_yaw_weight)
-
-
 def label_distance(e_t: np.ndarray, e_yaw_deg: np.ndarray, e_yaw_sym_deg: np.ndarray, yaw_weight: float = 0.3,
                    plain_yaw_weight: float = 0.0) -> np.ndarray:
-    """``pose_distance`` (N,) from known errors: translation e_t (N,) metres, plain and
-    symmetry-aware yaw errors (N,) in degrees."""
+    """Training label (N,) from known errors: translation e_t (N,) metres + yaw_weight * symmetry-aware
+    yaw error + plain_yaw_weight * plain yaw error (radians; given as (N,) degrees). A small
+    ``plain_yaw_weight`` breaks the tie between a symmetric object's equivalent yaws in favour of
+    the reference's own."""
     return (np.asarray(e_t, np.float64) + yaw_weight * np.radians(e_yaw_sym_deg)
             + plain_yaw_weight * np.radians(e_yaw_deg))
 

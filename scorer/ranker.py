@@ -115,7 +115,7 @@ def _blend(ranker, cs, heuristic):
     s = ranker.model_scores(*candidate_features(cs, ranker.features))
     if ranker.heuristic_blend:
         if heuristic is None:
-            from gopi_geo.placer.placer import heuristic_score
+            from gopi_geo.placer.ranking import heuristic_score
 
             heuristic = heuristic_score(cs.desc, cs.prior.category)
         s = standardise(s) + ranker.heuristic_blend * standardise(heuristic)

@@ -24,7 +24,8 @@ class CandidateData:
     """Candidates of many cases: X (N, D), P (N, K, 4), groups (N,), dist (N,), heur (N,) the
     heuristic score, feasible (N,) bool, cases (G,) case keys; optionally the candidates' errors
     against the reference: e_t (N,) metres, e_yaw and e_yaw_sym (N,) degrees (plain and modulo the
-    category's symmetry)."""
+    category's symmetry), and n_failed (N,) failed checks (caches written before it was stored
+    read 1 for every infeasible candidate)."""
 
     X: np.ndarray
     P: np.ndarray
@@ -36,8 +37,21 @@ class CandidateData:
     e_t: np.ndarray | None = None
     e_yaw: np.ndarray | None = None
     e_yaw_sym: np.ndarray | None = None
+    n_failed: np.ndarray | None = None
 
-    _ARRAYS = ("X", "P", "groups", "dist", "heur", "feasible", "e_t", "e_yaw", "e_yaw_sym")
+    _ARRAYS = ("X", "P", "groups", "dist", "heur", "feasible", "e_t", "e_yaw", "e_yaw_sym", "n_failed")
+
+    @property
+    def failed(self) -> np.ndarray:
+        """(N,) failed checks per candidate (``n_failed``, or 0 / 1 from ``feasible`` when not stored)."""
+        return self.n_failed if self.n_failed is not None else (~np.asarray(self.feasible, bool)) * 1.0
+
+    def subset(self, keep: np.ndarray, cases: list) -> "CandidateData":
+        """The candidates selected by ``keep`` (N,) bool, belonging to ``cases``."""
+        from dataclasses import replace
+
+        arrays = {k: getattr(self, k)[keep] for k in self._ARRAYS if getattr(self, k) is not None}
+        return replace(self, cases=list(cases), **arrays)
 
     def save(self, path) -> None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -60,10 +74,10 @@ class CandidateData:
 
 
 def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureConfig()):
-    """Candidates of one case with features and labels: (X, P, dist, heur, feasible)."""
-    from gopi_geo.bench.metrics import symmetry_order, yaw_error
+    """Candidates of one case with features and labels: (X, P, dist, heur, n_failed, errors)."""
+    from gopi_geo.categories import symmetry_order, yaw_error
     from gopi_geo.io import load_case, load_reference
-    from gopi_geo.placer.placer import Placer, heuristic_score
+    from gopi_geo.placer import Placer, heuristic_score
 
     case, ref = load_case(case_dir), load_reference(case_dir)
     cs = Placer().candidates(case.scene, case.furniture, seed)
@@ -72,8 +86,8 @@ def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureCo
     heur = heuristic_score(cs.desc, case.furniture.category)
     errors = (np.linalg.norm(cs.t - ref.pose.t, axis=1), np.degrees(yaw_error(cs.yaw, ref.pose.yaw, 1)),
               np.degrees(yaw_error(cs.yaw, ref.pose.yaw, sym)))
-    dist = label_distance(*errors)  # the same label as pose_distance, from the errors just computed
-    return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.desc["n_failed"] == 0, errors
+    dist = label_distance(*errors)
+    return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.n_failed.astype(np.float32), errors
 
 
 def _job(args):
@@ -102,25 +116,28 @@ def collect(case_dirs, seed: int = 0, features: FeatureConfig = FeatureConfig(),
     for key, r in results:
         if isinstance(r, Exception):
             continue
-        X, P, dist, heur, feas, err = r
+        X, P, dist, heur, feas, err = r  # feas: the failed checks
         G.append(np.full(len(X), len(cases)))
         cases.append(key)
         Xs.append(X), Ps.append(P), Ds.append(dist), Hs.append(heur), Fs.append(feas), Es.append(err)
     if not cases:
         raise GopiInputError("data", "no usable case to collect candidates from")
     e_t, e_y, e_ys = (np.concatenate([e[i] for e in Es]).astype(np.float32) for i in range(3))
+    n_failed = np.concatenate(Fs)
     return CandidateData(np.concatenate(Xs), np.concatenate(Ps), np.concatenate(G), np.concatenate(Ds),
-                         np.concatenate(Hs), np.concatenate(Fs), cases, e_t, e_y, e_ys)
+                         np.concatenate(Hs), n_failed == 0, cases, e_t, e_y, e_ys, n_failed)
 
 
 def selection_metrics(scores: np.ndarray, data: CandidateData) -> dict:
-    """How good the selection of ``scores`` is on ``data``, as the placer selects (feasible first):
-    the paper-style TransAcc@0.3 m / YawAcc@10 deg of the picks (when the errors are known), the
-    mean label distance of the pick, and the share of cases whose pick is within 0.3."""
+    """How good the selection of ``scores`` is on ``data``, as the placer selects
+    (``gopi_geo.placer.order_candidates``: feasible first, then fewest failed checks): the
+    paper-style TransAcc@0.3 m / YawAcc@10 deg of the picks (when the errors are known), the mean
+    label distance of the pick, and the share of cases whose pick is within 0.3."""
+    from gopi_geo.placer.ranking import best_per_group
+
     from .model import _segment_max
 
-    key = np.where(data.feasible, scores + 1e6, scores)
-    _, sel = _segment_max(key, data.groups)
+    sel = best_per_group(scores, data.failed, data.groups)
     dmin, _ = _segment_max(-data.dist.astype(np.float64), data.groups)
     picks = data.dist[sel]
     out = {}

@@ -1,7 +1,7 @@
 """Batch feasibility checks of N candidate poses of one furniture against an analysed scene.
 
-Every check takes (scene geometry, furniture geometry, t (N, 3), yaw (N,)) and returns per-pose
-arrays: ``passed`` (N,) bool and the measured ``value`` (N,) float (plus check-specific extras).
+Every check takes (scene geometry, furniture geometry, t (N, 3), yaw (N,), CheckConfig) and returns
+per-pose arrays: ``passed`` (N,) bool and the measured ``value`` (N,) float (plus check-specific extras).
 World z up, metres, radians. Build the furniture geometry once with ``prepare_furniture``.
 """
 from __future__ import annotations
@@ -10,11 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .collision import (CollisionCheck, FreeSpaceCheck, FurnitureGeometry, check_collision, check_free_space,
-                        check_poses, pose_points)
+from ..config import CheckConfig
+from ..transforms import pose_points
+from .collision import CollisionCheck, FreeSpaceCheck, FurnitureGeometry, check_collision, check_free_space, check_poses
 from .planes import plane_height_at
 from .projection import mask_coverage, overflow_ratio, project_posed, visibility_at, visible_rect
-from .scene import GeometryConfig, SceneGeometry
+from .scene import SceneGeometry
 from .walls import wall_penetration
 
 
@@ -29,11 +30,12 @@ class SupportCheck:
     support_z: np.ndarray
 
 
-def check_support(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, tol: float | None = None) -> SupportCheck:
-    """Bottom on the floor (or top at the ceiling for ceiling objects) within ``tol`` metres, the support
-    height taken from the fitted plane at the pose's xy."""
+def check_support(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, config: CheckConfig = CheckConfig()
+                  ) -> SupportCheck:
+    """Bottom on the floor (or top at the ceiling for ceiling objects) within ``support_tol`` metres, the
+    support height taken from the fitted plane at the pose's xy."""
     T, _ = check_poses(t, yaw)
-    tol = GeometryConfig.support_tol if tol is None else tol
+    tol = config.support_tol
     if furn.support == "ceiling":
         z = plane_height_at(geom.support.ceiling, T[:, :2])
         gap = z - (T[:, 2] + furn.bounds[1, 2])
@@ -53,18 +55,16 @@ class WallCheck:
     max_depth: np.ndarray
 
 
-def check_walls(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, tol: float | None = None,
-                percentile: float | None = None) -> WallCheck:
-    """Footprint vs the BEV walls: the penetration depth of the (shrunk) footprint samples behind the
-    observed walls (``wall_penetration``); passes when its percentile is <= ``tol``."""
+def check_walls(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, config: CheckConfig = CheckConfig()
+                ) -> WallCheck:
+    """Footprint vs the observed walls: the penetration depth of the (shrunk) footprint samples behind
+    them (``wall_penetration``); passes when its ``wall_percentile`` is <= ``wall_tol``."""
     T, Y = check_poses(t, yaw)
-    tol = GeometryConfig.wall_tol if tol is None else tol
-    pc = GeometryConfig.wall_percentile if percentile is None else percentile
     fp = np.c_[furn.footprint, np.zeros(len(furn.footprint))]
     xy = pose_points(fp, T, Y)[..., :2]
-    pen = wall_penetration(geom.walls, xy)
-    val = np.percentile(pen, pc, axis=1)
-    return WallCheck(val <= tol, val, pen.max(1))
+    pen = wall_penetration(geom.walls, xy, geom.wall_extent_margin)
+    val = np.percentile(pen, config.wall_percentile, axis=1)
+    return WallCheck(val <= config.wall_tol, val, pen.max(1))
 
 
 @dataclass(frozen=True)
@@ -82,14 +82,13 @@ class FrustumCheck:
     inside: np.ndarray
 
 
-def check_frustum(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, max_overflow: float | None = None,
-                  eps: float | None = None, coverage_cell: int | None = None) -> FrustumCheck:
+def check_frustum(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, config: CheckConfig = CheckConfig()
+                  ) -> FrustumCheck:
     """Project the posed furniture points with the scene camera, z-buffer against the masked scene
-    depth, and compare the visible part's bounding rectangle with M."""
+    depth (``zbuffer_eps``), and compare the visible part's bounding rectangle with M: passes when
+    something is visible and r <= ``max_overflow`` (the paper's 0.1)."""
     T, Y = check_poses(t, yaw)
-    mo = GeometryConfig.max_overflow if max_overflow is None else max_overflow
-    eps = GeometryConfig.zbuffer_eps if eps is None else eps
-    cell = GeometryConfig.coverage_cell if coverage_cell is None else coverage_cell
+    mo, eps, cell = config.max_overflow, config.zbuffer_eps, config.coverage_cell
     cam = geom.camera
     pix, z, ok = project_posed(cam, furn.points, T, Y)
     vis = visibility_at(pix, z, ok, geom.depth, geom.mask, eps)
@@ -105,20 +104,5 @@ def check_frustum(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, max_over
     return FrustumCheck((nvis > 0) & (r <= mo), r, rect, cov, nvis, inside)
 
 
-def check_all(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, config: GeometryConfig = GeometryConfig()) -> dict:
-    """All checks at once: {"collision", "free_space", "support", "frustum", "walls"} -> their results,
-    plus "passed" (N,) bool, the conjunction."""
-    out = {
-        "collision": check_collision(geom.grid, furn, t, yaw),
-        "free_space": check_free_space(geom.camera, geom.depth, geom.structure, furn, t, yaw, config.free_margin,
-                                       config.max_hidden, config.max_behind_structure),
-        "support": check_support(geom, furn, t, yaw, config.support_tol),
-        "frustum": check_frustum(geom, furn, t, yaw, config.max_overflow, config.zbuffer_eps, config.coverage_cell),
-        "walls": check_walls(geom, furn, t, yaw, config.wall_tol, config.wall_percentile),
-    }
-    out["passed"] = np.logical_and.reduce([v.passed for v in out.values()])
-    return out
-
-
 __all__ = ["SupportCheck", "WallCheck", "FrustumCheck", "CollisionCheck", "FreeSpaceCheck", "check_support",
-           "check_walls", "check_frustum", "check_collision", "check_free_space", "check_all"]
+           "check_walls", "check_frustum", "check_collision", "check_free_space"]

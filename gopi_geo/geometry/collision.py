@@ -34,8 +34,11 @@ from typing import Any
 
 import numpy as np
 
+from ..camera import Camera
+from ..config import CheckConfig, FurnitureConfig
 from ..errors import GopiInputError
-from ..types import Camera, FurniturePrior
+from ..transforms import rotate_xy
+from ..types import FurniturePrior
 from .octree import KEY_OFFSET, fcl_octree
 from .projection import project_posed
 from .voxel import voxel_downsample
@@ -58,17 +61,6 @@ def check_poses(t, yaw) -> tuple[np.ndarray, np.ndarray]:
     if not (np.all(np.isfinite(T)) and np.all(np.isfinite(Y))):
         raise GopiInputError("t/yaw", "contain NaN or inf")
     return T, Y
-
-
-def pose_points(points: np.ndarray, t: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """Object-frame points (P, 3) posed by t (N, 3), yaw (N,) -> world points (N, P, 3)."""
-    P = np.asarray(points, dtype=np.float64)
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    out = np.empty((len(t), len(P), 3))
-    out[..., 0] = c * P[:, 0] - s * P[:, 1] + t[:, 0:1]
-    out[..., 1] = s * P[:, 0] + c * P[:, 1] + t[:, 1:2]
-    out[..., 2] = P[:, 2] + t[:, 2:3]
-    return out
 
 
 # ----------------------------------------------------------------------------- furniture
@@ -102,17 +94,18 @@ def _shrink(points: np.ndarray, bounds: np.ndarray, tol: float) -> np.ndarray:
     return c + (np.asarray(points, dtype=np.float64) - c) * f
 
 
-def prepare_furniture(prior: FurniturePrior, contact_tol: float = 0.03, sample_spacing: float = 0.05,
-                      footprint_n: int = 7, use_mesh: bool = True) -> FurnitureGeometry:
+def prepare_furniture(prior: FurniturePrior, config: FurnitureConfig = FurnitureConfig()) -> FurnitureGeometry:
     """Build the furniture's collision data once: sample points, shrunk BVH, footprint samples."""
     import fcl
+
+    contact_tol, sample_spacing, footprint_n = config.contact_tol, config.sample_spacing, config.footprint_n
 
     if not isinstance(prior, FurniturePrior):
         raise GopiInputError("furniture", f"expected a FurniturePrior, got {type(prior).__name__}")
     bounds = prior.bounds
     pts, _ = voxel_downsample(prior.points, sample_spacing)
     coll = _shrink(pts, bounds, contact_tol)
-    mesh = prior.mesh if use_mesh else None
+    mesh = prior.mesh if config.use_mesh else None
     if mesh is not None and len(getattr(mesh, "faces", ())):
         V, F = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
     else:
@@ -171,9 +164,8 @@ class OccupancyGrid:
         c = np.cos(yaw).astype(np.float32)[:, None]
         s = np.sin(yaw).astype(np.float32)[:, None]
         T = np.asarray(t, dtype=np.float32)
-        x = c * P[:, 0] - s * P[:, 1] + T[:, 0:1]
-        y = s * P[:, 0] + c * P[:, 1] + T[:, 1:2]
-        z = P[:, 2] + T[:, 2:3]
+        x, y = rotate_xy(P[:, 0], P[:, 1], c, s)
+        x, y, z = x + T[:, 0:1], y + T[:, 1:2], P[:, 2] + T[:, 2:3]
         return self._lookup_axes(x, y, z)
 
     def _lookup_axes(self, x, y, z) -> np.ndarray:
@@ -208,8 +200,9 @@ class OccupancyGrid:
         return np.where(np.all(b > a, axis=1), tot, 0)
 
 
-def occupancy_grid(points: np.ndarray, res: float = 0.03, build_fcl: bool = True) -> OccupancyGrid:
-    """Occupancy grid (and FCL OcTree) of the voxels holding at least one of the (N, 3) world points."""
+def occupancy_grid(points: np.ndarray, res: float, build_fcl: bool = True) -> OccupancyGrid:
+    """Occupancy grid (and FCL OcTree) of the voxels of ``res`` metres holding at least one of the
+    (N, 3) world points."""
     import fcl
 
     P = np.asarray(points, dtype=np.float64)
@@ -260,7 +253,7 @@ def check_collision(grid: OccupancyGrid, furniture: FurnitureGeometry, t, yaw, u
     half = 0.5 * (b[1] - b[0])
     mid = 0.5 * (b[1] + b[0])
     c, s = np.cos(Y), np.sin(Y)
-    centre = T + np.stack([c * mid[0] - s * mid[1], s * mid[0] + c * mid[1], np.full(n, mid[2])], 1)
+    centre = T + np.stack([*rotate_xy(mid[0], mid[1], c, s), np.full(n, mid[2])], 1)
     ext = np.stack([np.abs(c) * half[0] + np.abs(s) * half[1], np.abs(s) * half[0] + np.abs(c) * half[1],
                     np.full(n, half[2])], 1)
     near = np.flatnonzero(grid.count_in_boxes(centre - ext, centre + ext) > 0)
@@ -296,14 +289,14 @@ class FreeSpaceCheck:
 
 
 def check_free_space(camera: Camera, depth: np.ndarray, structure: np.ndarray, furniture: FurnitureGeometry,
-                     t, yaw, margin: float = 0.05, max_hidden: float = 0.5,
-                     max_behind_structure: float = 0.02) -> FreeSpaceCheck:
+                     t, yaw, config: CheckConfig = CheckConfig()) -> FreeSpaceCheck:
     """Free-space test of N poses against the masked scene depth (H, W) (0 inside M and where invalid).
 
     structure (H, W) bool marks pixels whose observed point is a wall, floor or ceiling inlier. A pose
-    fails when more than ``max_behind_structure`` of its (shrunk) points lie more than ``margin``
-    behind a structure pixel, or more than ``max_hidden`` behind any observed pixel.
+    fails when more than ``max_behind_structure`` of its (shrunk) points lie more than ``free_margin``
+    behind a structure pixel, or more than ``max_hidden`` behind any observed pixel (``config``).
     """
+    margin, max_hidden, max_behind_structure = config.free_margin, config.max_hidden, config.max_behind_structure
     T, Y = check_poses(t, yaw)
     W = furniture.coll_points
     pix, z, ok = project_posed(camera, W, T, Y)

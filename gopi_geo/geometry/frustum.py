@@ -18,22 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..camera import Camera
+from ..config import FrustumConfig
 from ..errors import GopiInputError
-from ..types import Camera
-
-
-@dataclass(frozen=True)
-class FrustumConfig:
-    """ring_px: ring width around M's rectangle (pixels, at least; also >= 10% of the rectangle's
-    larger side); margin: metres added beyond the ring percentiles; near_min, min_length,
-    default_length: metres; spacing: boundary sample spacing (metres) at the far depth."""
-
-    ring_px: int = 8
-    margin: float = 0.3
-    near_min: float = 0.2
-    min_length: float = 1.0
-    default_length: float = 5.0
-    spacing: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -96,12 +83,12 @@ def insertion_frustum(depth: np.ndarray, mask: np.ndarray, camera: Camera,
     if len(rows) == 0:
         raise GopiInputError("mask", "is empty")
     u0, u1, v0, v1 = cols[0], cols[-1], rows[0], rows[-1]
-    w = max(config.ring_px, int(0.1 * max(u1 - u0 + 1, v1 - v0 + 1)))
+    w = max(config.ring_px, int(config.ring_frac * max(u1 - u0 + 1, v1 - v0 + 1)))
     r0, r1 = max(v0 - w, 0), min(v1 + w, camera.height - 1)
     c0, c1 = max(u0 - w, 0), min(u1 + w, camera.width - 1)
     win = D[r0:r1 + 1, c0:c1 + 1]
     ring = win[(win > 0) & np.isfinite(win) & ~M[r0:r1 + 1, c0:c1 + 1]]
-    if len(ring) >= 10:
+    if len(ring) >= config.min_ring_pixels:
         p5, p95 = np.percentile(ring, [5.0, 95.0])
         zn = max(config.near_min, float(p5) - config.margin)
         zf = max(zn + config.min_length, float(p95) + config.margin)
@@ -118,42 +105,3 @@ def frustum_signed_distances(frustum: Frustum, points: np.ndarray) -> np.ndarray
     if P.shape[-1] != 3:
         raise GopiInputError("points", f"expected shape (..., 3), got {P.shape}")
     return (P - frustum.center) @ frustum.normals.T
-
-
-def sample_frustum_points(frustum: Frustum, spacing: float | None = None, edge_factor: float = 0.5):
-    """Boundary samples P_f of the open frustum scaffold (no near/far caps).
-
-    The 4 lateral surfaces are sampled on a (depth x across) grid with about ``spacing`` metres
-    between samples at the far depth, the 4 lateral edges (corner rays) and the near and far
-    rectangles' outlines ``edge_factor`` times denser. Returns (points (K, 3) world, kind (K,) int8:
-    0-3 lateral surface j, 4 lateral edge, 5 near/far outline).
-    """
-    s = FrustumConfig.spacing if spacing is None else float(spacing)
-    if not s > 0:
-        raise GopiInputError("spacing", f"must be positive, got {spacing!r}")
-    c, R, zn, zf = frustum.center, frustum.rays, frustum.z_near, frustum.z_far
-    pairs = [(3, 0), (0, 1), (1, 2), (2, 3)]
-    nz = max(2, int(np.ceil((zf - zn) / s)) + 1)
-    zs = np.linspace(zn, zf, nz)
-    out, kind = [], []
-    for j, (a, b) in enumerate(pairs):
-        width = np.linalg.norm(zf * (R[b] - R[a]))
-        na = max(2, int(np.ceil(width / s)) + 1)
-        ts = np.linspace(0.0, 1.0, na)[1:-1]
-        dirs = (1 - ts)[:, None] * R[a] + ts[:, None] * R[b]
-        pts = c + zs[:, None, None] * dirs[None]
-        out.append(pts.reshape(-1, 3))
-        kind.append(np.full(len(out[-1]), j, np.int8))
-    se = s * edge_factor
-    ze = np.linspace(zn, zf, max(2, int(np.ceil((zf - zn) / se)) + 1))
-    e = c + ze[:, None, None] * R[None]
-    out.append(e.reshape(-1, 3))
-    kind.append(np.full(len(out[-1]), 4, np.int8))
-    for z in (zn, zf):
-        for a, b in pairs:
-            width = np.linalg.norm(z * (R[b] - R[a]))
-            ts = np.linspace(0.0, 1.0, max(2, int(np.ceil(width / se)) + 1))[1:-1]
-            pts = c + z * ((1 - ts)[:, None] * R[a] + ts[:, None] * R[b])
-            out.append(pts)
-            kind.append(np.full(len(pts), 5, np.int8))
-    return np.concatenate(out), np.concatenate(kind)

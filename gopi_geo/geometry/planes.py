@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import SupportConfig
 from ..errors import GopiInputError
 
 
@@ -37,14 +38,14 @@ def plane_height_at(plane: np.ndarray, xy: np.ndarray) -> np.ndarray:
     return -(a * xy[..., 0] + b * xy[..., 1] + d) / c
 
 
-def ransac_plane(points: np.ndarray, rng: np.random.Generator, *, threshold: float = 0.02, n_hyp: int = 256,
-                 kind: str = "any", max_tilt_deg: float = 10.0, n_score: int = 3000,
-                 refine_points: np.ndarray | None = None):
+def ransac_plane(points: np.ndarray, rng: np.random.Generator, *, threshold: float, n_hyp: int, n_score: int,
+                 kind: str, max_tilt_deg: float, refine_points: np.ndarray | None = None):
     """Best plane of (N, 3) points by vectorised RANSAC (all hypotheses scored at once).
 
     kind: "horizontal" keeps hypotheses whose normal is within ``max_tilt_deg`` of ±z (3-point
-    samples), "vertical" samples 2 points and fits the vertical plane through them, "any" no
-    constraint. Hypotheses are scored on a random subset of ``n_score`` points; the winner is refined by
+    samples), "vertical" samples 2 points and fits the vertical plane through them (its refit must
+    stay within ``max_tilt_deg`` of vertical), "any" no constraint. ``threshold`` metres, ``n_hyp``
+    hypotheses. Hypotheses are scored on a random subset of ``n_score`` points; the winner is refined by
     least squares on its inliers among ``refine_points`` (default: ``points``) three times, the later
     fits within a robust band (3 MAD-sigmas, at least threshold / 10), and must still satisfy the
     constraint. Returns (plane (4,), inlier mask over ``refine_points``) or (None, None).
@@ -127,8 +128,8 @@ def _horizontal(z: float, up: bool) -> np.ndarray:
     return np.array([0.0, 0.0, 1.0, -z]) if up else np.array([0.0, 0.0, -1.0, z])
 
 
-def horizontal_planes(z: np.ndarray, threshold: float, need: int, bin_size: float = 0.01,
-                      prominence: float = 2.0) -> list[tuple[float, int]]:
+def horizontal_planes(z: np.ndarray, threshold: float, need: int, bin_size: float, prominence: float
+                      ) -> list[tuple[float, int]]:
     """Horizontal planes z = h among point heights ``z`` (N,): exhaustive 1-D consensus (every
     ``bin_size`` height is a hypothesis, scored by its inliers within ``threshold``), keeping the
     local maxima with at least ``need`` inliers and ``prominence`` times the inliers of the heights
@@ -159,49 +160,49 @@ def horizontal_planes(z: np.ndarray, threshold: float, need: int, bin_size: floa
     return out
 
 
-def fit_support_planes(points: np.ndarray, camera_center: np.ndarray, rng: np.random.Generator, *,
-                       threshold: float = 0.03, max_tilt_deg: float = 10.0, min_inliers: int = 100,
-                       min_inlier_frac: float = 0.01, max_planes: int = 4, n_hyp: int = 256,
-                       default_camera_height: float = 1.4, default_room_height: float = 2.6,
-                       min_room_height: float = 2.0) -> SupportPlanes:
+def fit_support_planes(points: np.ndarray, camera_center: np.ndarray,
+                       config: SupportConfig = SupportConfig()) -> SupportPlanes:
     """Floor and ceiling of (N, 3) world points (a subset of the scene, a few thousand points is enough).
 
     Gravity is exactly -z (the case format), so floor and ceiling are exactly horizontal planes
     z = h: a 1-D consensus over heights (``horizontal_planes``), run separately below and above the
     camera centre (the height pre-filter: the ceiling is often the largest plane). Among the planes
-    with at least ``max(min_inliers, min_inlier_frac * N)`` inliers, the floor is the lowest one
-    below the camera (a table top is higher; a mostly masked floor still wins if a strip of it is
-    seen) and the ceiling the highest above it. Fallbacks are documented on ``SupportPlanes``.
-    ``max_tilt_deg``, ``max_planes``, ``n_hyp`` and ``rng`` are accepted for API compatibility; the
-    fit is exhaustive and deterministic.
+    with at least ``max(min_inliers, min_inlier_frac * N)`` inliers, the floor is the LOWEST one
+    below the camera: a bed or table top is a plane too, higher and often larger than the sliver of
+    floor left visible around M. The ceiling is the highest plane above the camera at least
+    ``min_room_height`` above the floor. Fallbacks are documented on ``SupportPlanes``. Exhaustive
+    and deterministic (no random sampling).
     """
+    cfg = config
     P = np.asarray(points, dtype=np.float64)
     cz = float(np.asarray(camera_center, float)[2])
-    need = max(min_inliers, int(min_inlier_frac * len(P)))
+    need = max(cfg.min_inliers, int(cfg.min_inlier_frac * len(P)))
 
     def planes_in(Q):
-        return horizontal_planes(Q[:, 2], threshold, need)
+        return horizontal_planes(Q[:, 2], cfg.threshold, need, cfg.bin_size, cfg.prominence)
 
-    below = P[P[:, 2] < cz - 0.1]
-    above = P[P[:, 2] > cz + 0.1]
+    below = P[P[:, 2] < cz - cfg.camera_band]
+    above = P[P[:, 2] > cz + cfg.camera_band]
     floors = planes_in(below)
     if floors:
-        h, fn = floors[0]  # the lowest
+        h, fn = floors[0]  # the lowest: never a furniture top above a visible strip of floor
         floor, f_src = _horizontal(h, True), "ransac"
-    elif len(below) >= 10:
-        floor, f_src, fn = _horizontal(float(np.percentile(below[:, 2], 1.0)), True), "lowest_points", 0
+    elif len(below) >= cfg.min_points_fallback:
+        floor, f_src, fn = _horizontal(float(np.percentile(below[:, 2], cfg.lowest_percentile)), True), "lowest_points", 0
     else:
-        floor, f_src, fn = _horizontal(cz - default_camera_height, True), "camera_height", 0
+        floor, f_src, fn = _horizontal(cz - cfg.default_camera_height, True), "camera_height", 0
     floor_z0 = -floor[3] / floor[2]
-    ceils = [c for c in planes_in(above) if c[0] - floor_z0 >= min_room_height]
+    ceils = [c for c in planes_in(above) if c[0] - floor_z0 >= cfg.min_room_height]
     if ceils:
         h, cn = ceils[-1]  # the highest
         ceiling, c_src = _horizontal(h, False), "ransac"
     else:
         cn = 0
-        hi = float(np.percentile(above[:, 2], 99.0)) if len(above) >= 10 else -np.inf
-        if hi - floor_z0 >= min_room_height:
+        enough = len(above) >= cfg.min_points_fallback
+        hi = float(np.percentile(above[:, 2], cfg.highest_percentile)) if enough else -np.inf
+        if hi - floor_z0 >= cfg.min_room_height:
             ceiling, c_src = _horizontal(hi, False), "highest_points"
         else:
-            ceiling, c_src = _horizontal(max(floor_z0 + default_room_height, cz + 0.3), False), "floor_plus_default"
+            ceiling = _horizontal(max(floor_z0 + cfg.default_room_height, cz + cfg.min_ceiling_clearance), False)
+            c_src = "floor_plus_default"
     return SupportPlanes(floor, ceiling, f_src, c_src, fn, cn)

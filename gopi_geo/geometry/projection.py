@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..camera import Camera
 from ..errors import GopiInputError
-from ..types import Camera, rot_z
+from ..transforms import rot_z
 
 EMPTY_RECT = (-1, -1, -2, -2)
 
@@ -58,8 +59,8 @@ def _pixels(camera: Camera, x, y, z):
     return pix, z, ok
 
 
-def zbuffer_visibility(camera: Camera, points: np.ndarray, depth: np.ndarray, mask: np.ndarray | None = None,
-                       eps: float = 0.03):
+def zbuffer_visibility(camera: Camera, points: np.ndarray, depth: np.ndarray, mask: np.ndarray | None,
+                       eps: float):
     """Which world points (..., 3) are visible against the scene depth (H, W).
 
     A point is visible when it projects into the image in front of the camera and, at its pixel, the
@@ -76,7 +77,7 @@ def zbuffer_visibility(camera: Camera, points: np.ndarray, depth: np.ndarray, ma
 
 
 def visibility_at(pix: np.ndarray, z: np.ndarray, in_image: np.ndarray, depth: np.ndarray,
-                  mask: np.ndarray | None = None, eps: float = 0.03) -> np.ndarray:
+                  mask: np.ndarray | None, eps: float) -> np.ndarray:
     """The visibility test of ``zbuffer_visibility`` for already projected points (pix, z, in_image
     from ``project_pixels`` / ``project_posed``); depth (H, W), mask (H, W) bool or None."""
     d = np.asarray(depth).reshape(-1)[pix]
@@ -136,7 +137,7 @@ def overflow_ratio(rect: np.ndarray, mask_sat: np.ndarray) -> np.ndarray:
     return r
 
 
-def mask_coverage(pix: np.ndarray, visible: np.ndarray, mask: np.ndarray, cell: int = 8) -> np.ndarray:
+def mask_coverage(pix: np.ndarray, visible: np.ndarray, mask: np.ndarray, cell: int) -> np.ndarray:
     """Fraction (...,) of M covered by the visible projection, on a grid of ``cell`` x ``cell`` pixel
     blocks (sparse points leave holes at full resolution): the share of the blocks touching M that
     hold at least one visible point. pix, visible: (..., P); mask (H, W) bool."""

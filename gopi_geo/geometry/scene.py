@@ -12,56 +12,17 @@ from typing import Any
 
 import numpy as np
 
+from ..config import SceneConfig
 from ..errors import GopiInputError
 from ..types import SceneObservation
+from .bev import BEVMap, bev_map
 from .collision import OccupancyGrid, occupancy_grid
-from .frustum import Frustum, FrustumConfig, insertion_frustum
+from .frustum import Frustum, insertion_frustum
 from .planes import SupportPlanes, fit_support_planes, plane_distance
 from .pointcloud import backproject_valid, pixel_normals
 from .projection import summed_area
 from .voxel import voxel_downsample
-from .walls import BEVMap, Wall, bev_map, detect_walls, room_yaw, wall_penetration
-
-
-@dataclass(frozen=True)
-class GeometryConfig:
-    """Every tolerance of the geometric core, metres / degrees / counts (defaults in one place).
-
-    Scene: voxel_size (P_s grid, the paper's 1 cm; None keeps every pixel), pixel_stride (analyse every
-    k-th pixel in each direction, None = about 320 columns whatever the resolution), n_analysis (random valid
-    pixels used for plane / wall / axis fitting), normal_step (pixels), plane_threshold (RANSAC inlier
-    distance), max_tilt_deg (horizontal / vertical plane tolerance), structure_tol (a point this close
-    to the floor, ceiling or a wall, or beyond them, is structure, not an obstacle), collision_res
-    (obstacle voxel edge), bev_cell, build_fcl, seed.
-    Checks: contact_tol (furniture shrink so touching is not a collision; keep >= collision_res),
-    sample_spacing (furniture sample grid), support_tol (|bottom - floor| for support), wall_tol and
-    wall_percentile (the BEV penetration percentile allowed), free_margin / max_hidden /
-    max_behind_structure (free space), zbuffer_eps, max_overflow (frustum r), coverage_cell (pixels).
-    """
-
-    voxel_size: float | None = 0.01
-    pixel_stride: int | None = 1
-    n_analysis: int = 6000
-    normal_step: int = 3
-    plane_threshold: float = 0.03
-    max_tilt_deg: float = 10.0
-    structure_tol: float = 0.05
-    collision_res: float = 0.03
-    bev_cell: float = 0.05
-    build_fcl: bool = True
-    seed: int = 0
-    frustum: FrustumConfig = field(default_factory=FrustumConfig)
-    contact_tol: float = 0.03
-    sample_spacing: float = 0.05
-    support_tol: float = 0.03
-    wall_tol: float = 0.05
-    wall_percentile: float = 95.0
-    free_margin: float = 0.05
-    max_hidden: float = 0.5
-    max_behind_structure: float = 0.02
-    zbuffer_eps: float = 0.03
-    max_overflow: float = 0.1
-    coverage_cell: int = 8
+from .walls import Wall, detect_walls, room_yaw
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,20 +30,17 @@ class SceneGeometry:
     """The analysed scene.
 
     points (M, 3) world / colors (M, 3) uint8: P_s, valid depth outside M on the ``voxel_size`` grid.
-    sample_points (S, 3), sample_normals (S, 3), sample_normal_ok (S,): the analysis subset of pixels.
     support: floor / ceiling planes and which fallback fired; walls: list of Wall; room_yaw (radians,
     modulo pi/2 in [-pi/4, pi/4)) and room_yaw_source; bev: BEVMap; grid: OccupancyGrid of the
     obstacle points with its FCL OcTree; depth (H, W) float32 masked depth (0 = unknown), mask (H, W)
     bool M, structure (H, W) bool (pixels seeing floor / ceiling / wall), mask_sat summed-area table
     of M; frustum: the insertion frustum; camera; fallbacks: human-readable list of the fallbacks
-    used; timings_s: seconds per stage; frustum_rect: M's bounding rectangle (u0, v0, u1, v1).
+    used; timings_s: seconds per stage; frustum_rect: M's bounding rectangle (u0, v0, u1, v1);
+    wall_extent_margin: metres a wall acts beyond its observed ends (``WallConfig.extent_margin``).
     """
 
     points: np.ndarray
     colors: np.ndarray
-    sample_points: np.ndarray
-    sample_normals: np.ndarray
-    sample_normal_ok: np.ndarray
     support: SupportPlanes
     walls: list
     room_yaw: float
@@ -97,11 +55,12 @@ class SceneGeometry:
     camera: Any
     fallbacks: list
     timings_s: dict
-    frustum_rect: tuple = (0, 0, -1, -1)
+    frustum_rect: tuple
+    wall_extent_margin: float
 
 
 def structure_masks(points: np.ndarray, support: SupportPlanes, walls: list[Wall], tol: float,
-                    extent_margin: float = 0.3):
+                    extent_margin: float):
     """Per-point masks (N,) bool of (N, 3) world points: (floor, ceiling, wall) = within ``tol`` of the
     plane or beyond it (below the floor, above the ceiling, behind or on a wall, within the wall's
     extent widened by ``extent_margin``)."""
@@ -111,34 +70,31 @@ def structure_masks(points: np.ndarray, support: SupportPlanes, walls: list[Wall
     wall = np.zeros(len(P), bool)
     xy = np.ascontiguousarray(P[:, :2])
     for w in walls:
-        n = w.plane[:2] / np.linalg.norm(w.plane[:2])
-        d = xy @ n + w.plane[3] / np.linalg.norm(w.plane[:2])
-        along = xy @ np.array([-n[1], n[0]])
-        wall |= (d <= tol) & (along >= w.extent[0] - extent_margin) & (along <= w.extent[1] + extent_margin)
+        wall |= (w.distance_xy(xy) <= tol) & w.spans(w.along(xy), extent_margin)
     return floor, ceil, wall
 
 
-def pixel_stride(stride: int | None, width: int) -> int:
-    """The pixel stride of the scene analysis: ``stride``, or for None one that keeps about 320
-    sampled columns whatever the resolution (2 at 640x480, 6 at 1920x1080)."""
+def pixel_stride(stride: int | None, width: int, target_columns: int) -> int:
+    """The pixel stride of the scene analysis: ``stride``, or for None one that keeps about
+    ``target_columns`` sampled columns whatever the resolution (320: 2 at 640x480, 6 at 1920x1080)."""
     if stride is None:
-        return max(1, int(round(width / 320)))
+        return max(1, int(round(width / target_columns)))
     if int(stride) < 1:
         raise GopiInputError("pixel_stride", f"must be >= 1 or None, got {stride!r}")
     return int(stride)
 
 
-def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConfig()) -> SceneGeometry:
-    """Analyse one masked RGB-D scene (see SceneGeometry). Deterministic for a given config.seed."""
+def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), seed: int = 0) -> SceneGeometry:
+    """Analyse one masked RGB-D scene (see SceneGeometry). Deterministic for a given ``seed``."""
     if not isinstance(scene, SceneObservation):
         raise GopiInputError("scene", f"expected a SceneObservation, got {type(scene).__name__}")
     cfg = config
     tm: dict = {}
     t0 = time.perf_counter()
-    rng = np.random.default_rng(cfg.seed)
+    rng = np.random.default_rng(seed)
     cam = scene.camera
     depth = scene.depth
-    stride = pixel_stride(cfg.pixel_stride, cam.width)
+    stride = pixel_stride(cfg.pixel_stride, cam.width, cfg.target_columns)
     if stride > 1:
         sub = np.zeros(depth.shape, bool)
         sub[stride // 2::stride, stride // 2::stride] = True
@@ -159,17 +115,17 @@ def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConf
     tm["normals"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()
-    support = fit_support_planes(S, cam.center, rng, threshold=cfg.plane_threshold, max_tilt_deg=cfg.max_tilt_deg)
+    support = fit_support_planes(S, cam.center, cfg.support)
     tm["support_planes"] = time.perf_counter() - t1
     t1 = time.perf_counter()
-    f_m, c_m, _ = structure_masks(S, support, [], cfg.structure_tol)
-    walls = detect_walls(S[~f_m & ~c_m], cam.center, rng, threshold=cfg.plane_threshold,
-                         max_tilt_deg=cfg.max_tilt_deg)
-    yaw, yaw_src = room_yaw(walls, normals[n_ok])
+    margin = cfg.walls.extent_margin
+    f_m, c_m, _ = structure_masks(S, support, [], cfg.structure_tol, margin)
+    walls = detect_walls(S[~f_m & ~c_m], cam.center, rng, cfg.walls)
+    yaw, yaw_src = room_yaw(walls, normals[n_ok], cfg.walls)
     tm["walls_axes"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()
-    f_m, c_m, w_m = structure_masks(P, support, walls, cfg.structure_tol)
+    f_m, c_m, w_m = structure_masks(P, support, walls, cfg.structure_tol, margin)
     struct = f_m | c_m | w_m
     structure = np.zeros(depth.shape, bool)
     structure[rows, cols] = struct
@@ -185,7 +141,7 @@ def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConf
     grid = occupancy_grid(P[obstacle], cfg.collision_res, build_fcl=cfg.build_fcl)
     tm["occupancy"] = time.perf_counter() - t1
     t1 = time.perf_counter()
-    bev = bev_map(P, f_m & ~c_m & ~w_m, w_m, obstacle, walls, cfg.bev_cell)
+    bev = bev_map(P, f_m & ~c_m & ~w_m, w_m, obstacle, walls, cfg.bev_cell, cfg.bev_margin, margin)
     frustum = insertion_frustum(depth, scene.mask, cam, cfg.frustum)
     mask_sat = summed_area(scene.mask)
     tm["bev_frustum"] = time.perf_counter() - t1
@@ -200,7 +156,7 @@ def analyze_scene(scene: SceneObservation, config: GeometryConfig = GeometryConf
         fallbacks.append(f"room_yaw:{yaw_src}")
     if frustum.source != "ring":
         fallbacks.append(f"frustum_depth:{frustum.source}")
-    for a in (pts, colors, S, normals, n_ok, structure, mask_sat):
+    for a in (pts, colors, structure, mask_sat):
         a.setflags(write=False)
-    return SceneGeometry(pts, colors, S, normals, n_ok, support, walls, yaw, yaw_src, bev, grid, depth,
-                         scene.mask, structure, mask_sat, frustum, cam, fallbacks, tm, scene.mask_rect)
+    return SceneGeometry(pts, colors, support, walls, yaw, yaw_src, bev, grid, depth, scene.mask, structure,
+                         mask_sat, frustum, cam, fallbacks, tm, scene.mask_rect, margin)

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import WallConfig
 from .planes import plane_distance, ransac_plane
 
 
@@ -30,44 +31,69 @@ class Wall:
         """Direction of the inward normal in the xy plane, radians."""
         return float(np.arctan2(self.plane[1], self.plane[0]))
 
+    @property
+    def normal_xy(self) -> np.ndarray:
+        """(2,) unit inward normal in world xy."""
+        return self.plane[:2] / np.linalg.norm(self.plane[:2])
 
-def detect_walls(points: np.ndarray, camera_center: np.ndarray, rng: np.random.Generator, *,
-                 threshold: float = 0.03, min_inliers: int = 100, min_inlier_frac: float = 0.02,
-                 max_rounds: int = 8, max_behind_frac: float = 0.02, min_span: float = 0.8,
-                 max_tilt_deg: float = 10.0, n_hyp: int = 128, shell: float = 2.0) -> list[Wall]:
+    def distance_xy(self, xy: np.ndarray) -> np.ndarray:
+        """Signed horizontal distance (...,) metres of world xy (..., 2) to the wall, > 0 in the room."""
+        norm = np.linalg.norm(self.plane[:2])
+        return xy @ (self.plane[:2] / norm) + self.plane[3] / norm
+
+    def along(self, xy: np.ndarray) -> np.ndarray:
+        """Position (...,) metres of world xy (..., 2) along the wall direction ``(-n_y, n_x)``."""
+        n = self.normal_xy
+        return xy @ np.array([-n[1], n[0]])
+
+    def segment_xy(self) -> np.ndarray:
+        """(2, 2) world xy end points of the wall's observed extent."""
+        n = self.normal_xy
+        base = -self.distance_xy(np.zeros(2)) * n  # the wall's point nearest to the origin
+        u = np.array([-n[1], n[0]])
+        return np.stack([base + self.extent[0] * u, base + self.extent[1] * u])
+
+    def spans(self, along: np.ndarray, margin: float) -> np.ndarray:
+        """(...,) bool: positions ``along`` within the observed extent widened by ``margin`` metres."""
+        return (along >= self.extent[0] - margin) & (along <= self.extent[1] + margin)
+
+
+def detect_walls(points: np.ndarray, camera_center: np.ndarray, rng: np.random.Generator,
+                 config: WallConfig = WallConfig()) -> list[Wall]:
     """Walls among (N, 3) non-floor, non-ceiling world points by sequential vertical-plane RANSAC.
 
     Each round fits the best vertical plane of the remaining points and removes the points within
-    ``shell * threshold`` of it (its inliers and their noisy fringe). A plane
-    is kept as a wall when it has at least ``max(min_inliers, min_inlier_frac * N)`` inliers, its
-    inliers span at least ``min_span`` metres vertically, and at most ``max_behind_frac`` of all
-    points lie behind it (further than 2 * threshold on the side away from the camera): the face of
-    a cabinet has the wall behind it, so it is not a wall. A plane parallel (< 5 degrees) to a kept wall
-    and within 0.15 m of it is dropped as that wall's fringe.
+    ``shell * threshold`` of it (its inliers and their noisy fringe). A plane is kept as a wall when
+    it has at least ``max(min_inliers, min_inlier_frac * N)`` inliers, its inliers span at least
+    ``min_span`` metres vertically, and at most ``max_behind_frac`` of all points lie behind it
+    (further than 2 * threshold on the side away from the camera): the face of a cabinet has the
+    wall behind it, so it is not a wall. A plane parallel (``parallel_deg``) to a kept wall and within
+    ``parallel_dist`` of it is dropped as that wall's fringe.
     """
+    cfg = config
     P = np.asarray(points, dtype=np.float64)
     c = np.asarray(camera_center, dtype=np.float64)
-    need = max(min_inliers, int(min_inlier_frac * len(P)))
+    need = max(cfg.min_inliers, int(cfg.min_inlier_frac * len(P)))
     walls: list[Wall] = []
     rest = P
-    for _ in range(max_rounds):
+    for _ in range(cfg.max_rounds):
         if len(rest) < need:
             break
-        plane, inl = ransac_plane(rest, rng, threshold=threshold, n_hyp=n_hyp, kind="vertical",
-                                  max_tilt_deg=max_tilt_deg, n_score=2000)
+        plane, inl = ransac_plane(rest, rng, threshold=cfg.threshold, n_hyp=cfg.n_hyp, kind="vertical",
+                                  max_tilt_deg=cfg.max_tilt_deg, n_score=cfg.n_score)
         if plane is None or inl.sum() < need:
             break
         if plane_distance(plane, c) < 0:
             plane = -plane
         Q = rest[inl]
         # drop the noise shell around the plane too, so the next round does not refit it
-        rest = rest[np.abs(plane_distance(plane, rest)) > shell * threshold]
+        rest = rest[np.abs(plane_distance(plane, rest)) > cfg.shell * cfg.threshold]
         z_range = np.array([Q[:, 2].min(), Q[:, 2].max()])
-        behind = float(np.mean(plane_distance(plane, P) < -2 * threshold))
-        if z_range[1] - z_range[0] < min_span or behind > max_behind_frac:
+        behind = float(np.mean(plane_distance(plane, P) < -2 * cfg.threshold))
+        if z_range[1] - z_range[0] < cfg.min_span or behind > cfg.max_behind_frac:
             continue
-        if any(w.plane[:3] @ plane[:3] > np.cos(np.radians(5.0)) and abs(w.plane[3] - plane[3]) < 0.15
-               for w in walls):
+        if any(w.plane[:3] @ plane[:3] > np.cos(np.radians(cfg.parallel_deg))
+               and abs(w.plane[3] - plane[3]) < cfg.parallel_dist for w in walls):
             continue  # a parallel copy of a wall already found (its noisy fringe)
         u = np.array([-plane[1], plane[0]])
         s = Q[:, :2] @ u
@@ -87,28 +113,28 @@ def _circ_mean4(angles: np.ndarray, weights: np.ndarray) -> float:
     return float(_axis_angle(np.arctan2(s, c) / 4))
 
 
-def room_yaw(walls: list[Wall], normals: np.ndarray | None = None, *, agree_deg: float = 3.0,
-             max_normal_z: float = 0.3, bins: int = 180) -> tuple[float, str]:
+def room_yaw(walls: list[Wall], normals: np.ndarray | None = None, config: WallConfig = WallConfig()
+             ) -> tuple[float, str]:
     """Dominant room yaw modulo pi/2, in [-pi/4, pi/4), and its source.
 
     Hypotheses: every wall's normal direction, and the peak of a Manhattan vote (histogram of
-    4 * azimuth) of the near-horizontal point ``normals`` (M, 3). Each hypothesis scores the inliers
+    4 * azimuth, ``yaw_bins`` bins) of the point ``normals`` (M, 3) with |n_z| <= ``max_normal_z``. Each hypothesis scores the inliers
     of the walls agreeing with it within ``agree_deg`` (modulo 90 degrees) plus the agreeing point
     normals; the best is refined by the inlier-weighted circular mean of the agreeing wall normals
     (source "walls"), or when no wall agrees, of the agreeing point normals (source "normals").
     Without walls or usable normals the yaw is 0 (source "none").
     """
-    tol = np.radians(agree_deg)
+    tol = np.radians(config.agree_deg)
     w_ang = _axis_angle(np.array([w.yaw for w in walls])) if walls else np.zeros(0)
     w_wt = np.array([w.n_inliers for w in walls], dtype=np.float64)
     n_ang = np.zeros(0)
     if normals is not None and len(normals):
         N = np.asarray(normals, dtype=np.float64)
-        N = N[(np.abs(N[:, 2]) <= max_normal_z) & (np.linalg.norm(N[:, :2], axis=1) > 0.5)]
+        N = N[(np.abs(N[:, 2]) <= config.max_normal_z) & (np.linalg.norm(N[:, :2], axis=1) > 0.5)]
         n_ang = _axis_angle(np.arctan2(N[:, 1], N[:, 0]))
     hyps = list(w_ang)
     if len(n_ang):
-        hist, edges = np.histogram(n_ang, bins=bins, range=(-np.pi / 4, np.pi / 4))
+        hist, edges = np.histogram(n_ang, bins=config.yaw_bins, range=(-np.pi / 4, np.pi / 4))
         hist = hist + np.roll(hist, 1) + np.roll(hist, -1)  # circular smoothing
         k = int(np.argmax(hist))
         hyps.append(0.5 * (edges[k] + edges[k + 1]))
@@ -127,7 +153,7 @@ def room_yaw(walls: list[Wall], normals: np.ndarray | None = None, *, agree_deg:
     return _circ_mean4(n_ang[nm], np.ones(nm.sum())), "normals"
 
 
-def wall_penetration(walls: list[Wall], xy: np.ndarray, extent_margin: float = 0.3) -> np.ndarray:
+def wall_penetration(walls: list[Wall], xy: np.ndarray, extent_margin: float) -> np.ndarray:
     """Depth (...,) metres by which world points ``xy`` (..., 2) lie behind the walls (0 in front).
 
     A wall counts only for points whose position along it is within its observed extent widened by
@@ -136,59 +162,6 @@ def wall_penetration(walls: list[Wall], xy: np.ndarray, extent_margin: float = 0
     xy = np.asarray(xy, dtype=np.float64)
     out = np.zeros(xy.shape[:-1])
     for w in walls:
-        n = w.plane[:2] / np.linalg.norm(w.plane[:2])
-        d = (xy @ w.plane[:2] + w.plane[3]) / np.linalg.norm(w.plane[:2])
-        s = xy @ np.array([-n[1], n[0]])
-        inside = (s >= w.extent[0] - extent_margin) & (s <= w.extent[1] + extent_margin)
-        out = np.maximum(out, np.where(inside, np.maximum(-d, 0.0), 0.0))
+        inside = w.spans(w.along(xy), extent_margin)
+        out = np.maximum(out, np.where(inside, np.maximum(-w.distance_xy(xy), 0.0), 0.0))
     return out
-
-
-UNKNOWN, FREE, OCCUPIED, WALL, OUTSIDE = 0, 1, 2, 3, 4
-
-
-@dataclass(frozen=True)
-class BEVMap:
-    """Bird's-eye map of what is observed, on a grid of ``cell`` metres with cell (i, j) centred at
-    ``origin + (i + 0.5, j + 0.5) * cell`` (i along world x, j along y).
-
-    label (nx, ny) uint8: UNKNOWN 0, FREE 1 (the floor is seen there and nothing stands on it),
-    OCCUPIED 2 (non-structure points between floor and ceiling), WALL 3 (wall inliers), OUTSIDE 4
-    (behind a wall). penetration (nx, ny) float32: depth behind the walls at the cell centre
-    (``wall_penetration``).
-    """
-
-    origin: np.ndarray
-    cell: float
-    label: np.ndarray
-    penetration: np.ndarray
-
-    def cell_of(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(..., 2) world xy -> (i, j, inside-grid bool), each (...,)."""
-        ij = np.floor((np.asarray(xy, dtype=np.float64) - self.origin) / self.cell).astype(np.int64)
-        i, j = ij[..., 0], ij[..., 1]
-        ok = (i >= 0) & (j >= 0) & (i < self.label.shape[0]) & (j < self.label.shape[1])
-        return np.where(ok, i, 0), np.where(ok, j, 0), ok
-
-
-def bev_map(points: np.ndarray, floor_mask: np.ndarray, wall_mask: np.ndarray, obstacle_mask: np.ndarray,
-            walls: list[Wall], cell: float = 0.05, margin: float = 0.5) -> BEVMap:
-    """BEV map of (N, 3) world points with per-point masks (N,) bool: floor inliers, wall inliers and
-    obstacles (non-structure points between floor and ceiling). Later labels win: FREE < OCCUPIED <
-    WALL; cells behind a wall by more than one cell are OUTSIDE."""
-    P = np.asarray(points, dtype=np.float64)
-    x, y = P[:, 0], P[:, 1]
-    lo = np.array([x.min(), y.min()]) - margin
-    hi = np.array([x.max(), y.max()]) + margin
-    shape = tuple(np.ceil((hi - lo) / cell).astype(int))
-    label = np.zeros(shape, np.uint8)
-    flat = (np.floor((x - lo[0]) * (1.0 / cell)).astype(np.int64) * shape[1]
-            + np.floor((y - lo[1]) * (1.0 / cell)).astype(np.int64))
-    lab_flat = label.reshape(-1)
-    for m, lab in ((floor_mask, FREE), (obstacle_mask, OCCUPIED), (wall_mask, WALL)):
-        lab_flat[flat[m]] = lab
-    gi, gj = np.meshgrid(np.arange(shape[0]), np.arange(shape[1]), indexing="ij")
-    centres = lo + (np.stack([gi, gj], -1) + 0.5) * cell
-    pen = wall_penetration(walls, centres).astype(np.float32)
-    label[(pen > cell) & (label != WALL)] = OUTSIDE
-    return BEVMap(lo, float(cell), label, pen)

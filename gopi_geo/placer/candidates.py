@@ -1,10 +1,25 @@
-"""Candidate poses: translations inside the frustum's footprint on the support surface, yaws from
-the room axes. World z up, metres, radians."""
+"""Candidate generation: translations inside the frustum's footprint on the support surface times
+the room-axis yaws, scored by the projection fit to M (``fit``), refined coarse-to-fine around the
+best of every yaw direction, then the subset that gets the full checks.
+
+World z up, metres, radians. Deterministic for a given ``rng``.
+"""
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
+from ..categories import is_seat
+from ..config import PlacerConfig
+from ..geometry.bev import furniture_bearing
+from ..geometry.collision import FurnitureGeometry
 from ..geometry.frustum import Frustum
+from ..geometry.scene import SceneGeometry
+from ..transforms import wrap_angle
+from .fit import expected_object_rect, fit_points, projection_fit, support_heights
+from .poses import axis_yaws, dedupe, local_grid, snap_to_axes, top_distinct, yaw_bins
+from .records import Candidates
 
 # the 12 edges of the frustum volume between z_near and z_far, as corner index pairs: near corners
 # 0-3, far corners 4-7 (same order as Frustum.rays)
@@ -16,7 +31,7 @@ def frustum_corners(frustum: Frustum) -> np.ndarray:
     return np.concatenate([frustum.corners(frustum.z_near), frustum.corners(frustum.z_far)])
 
 
-def support_region(frustum: Frustum, z_lo: float, z_hi: float, buffer: float = 0.0):
+def support_region(frustum: Frustum, z_lo: float, z_hi: float, buffer: float):
     """The xy region (a shapely Polygon) where an object spanning heights [z_lo, z_hi] can meet the
     frustum volume: the convex hull of the volume's corners within the slab and of its edges'
     crossings of the slab's two planes, grown by ``buffer`` metres. Empty when they do not meet."""
@@ -34,7 +49,7 @@ def support_region(frustum: Frustum, z_lo: float, z_hi: float, buffer: float = 0
     if len(P) < 3:
         return Polygon()
     hull = MultiPoint([tuple(p) for p in P[:, :2]]).convex_hull
-    if hull.geom_type != "Polygon":
+    if hull.geom_type != "Polygon":  # a segment or a point: give it a sliver of area
         hull = hull.buffer(max(buffer, 1e-3))
     return hull.buffer(buffer) if buffer > 0 else hull
 
@@ -48,7 +63,7 @@ def grid_in_polygon(polygon, spacing: float, max_points: int, rng: np.random.Gen
         return np.zeros((0, 2))
     x0, y0, x1, y1 = polygon.bounds
     off = rng.uniform(0, 1, 2)
-    for _ in range(12):
+    for _ in range(12):  # the spacing grows by >= 5% a round: 12 rounds reach any max_points
         xs = np.arange(x0 + off[0] * spacing, x1, spacing)
         ys = np.arange(y0 + off[1] * spacing, y1, spacing)
         gx, gy = np.meshgrid(xs, ys)
@@ -63,22 +78,113 @@ def grid_in_polygon(polygon, spacing: float, max_points: int, rng: np.random.Gen
     return P
 
 
-def axis_yaws(room_yaw: float, n_between: int = 1) -> np.ndarray:
-    """(4 * (n_between + 1),) yaws: the 4 room-axis directions, plus ``n_between`` evenly spaced
-    directions between each pair of neighbours (n_between = 1: the diagonals)."""
-    k = 4 * (n_between + 1)
-    return room_yaw + np.arange(k) * (2 * np.pi / k)
+def coarse_poses(geom: SceneGeometry, furn: FurnitureGeometry, config: PlacerConfig, rng, fallbacks: list):
+    """Coarse candidates: a translation grid over the support region times the axis yaws. For a
+    ceiling object under an unseen ceiling, the top height is sampled too. Returns t (N, 3),
+    yaw (N,), free_z (bool: heights were sampled, not taken from a support plane)."""
+    cfg = config.candidates
+    h = float(furn.bounds[1, 2] - furn.bounds[0, 2])
+    radius = 0.5 * float(np.linalg.norm(furn.bounds[1, :2] - furn.bounds[0, :2]))
+    cam_xy = geom.camera.center[None, :2]
+    free_z = furn.support == "ceiling" and geom.support.ceiling_source != "ransac"
+    if furn.support == "ceiling":
+        if free_z:
+            floor = float(geom.support.floor_z(cam_xy)[0])
+            # the ceiling is at least as high as anything seen
+            lo = max(geom.camera.center[2] + cfg.ceiling_camera_clearance, floor + cfg.min_ceiling_height,
+                     float(geom.points[:, 2].max()))
+            tops = np.arange(lo, max(lo, floor + cfg.max_ceiling_height) + 1e-9, cfg.ceiling_step)
+        else:
+            tops = geom.support.ceiling_z(cam_xy)
+        slabs = [(float(z) - h, float(z)) for z in tops]
+    else:
+        z_lo = float(geom.support.floor_z(cam_xy)[0])
+        slabs = [(z_lo, z_lo + h)]
+    yaws = axis_yaws(geom.room_yaw, cfg.n_between_yaws)
+    # the object stands in front of what is seen around M, but may be anywhere nearer than that
+    # (a pendant hangs well in front of the walls around it): search from near_min to z_far
+    fr = replace(geom.frustum, z_near=min(geom.frustum.z_near, config.scene.frustum.near_min))
+    T = []
+    for z_lo, z_hi in slabs:
+        region = support_region(fr, z_lo, z_hi, buffer=radius)
+        if region.is_empty:
+            continue
+        n_max = max(cfg.max_translations // len(slabs), cfg.min_translations_per_slab)
+        xy = grid_in_polygon(region, cfg.coarse_spacing, n_max, rng)
+        z = np.full(len(xy), z_hi - furn.bounds[1, 2]) if free_z else support_heights(geom, furn, xy)
+        T.append(np.c_[xy, z])
+    if not T:  # the frustum misses the support slab: search under its whole footprint
+        region = support_region(fr, -np.inf, np.inf, buffer=radius)
+        xy = grid_in_polygon(region, cfg.coarse_spacing, cfg.max_translations, rng)
+        z0 = slabs[len(slabs) // 2][1] - furn.bounds[1, 2] if free_z else None
+        T.append(np.c_[xy, np.full(len(xy), z0) if free_z else support_heights(geom, furn, xy)])
+        fallbacks.append("candidates:frustum_misses_support")
+    T = np.concatenate(T)
+    return np.repeat(T, len(yaws), 0), np.tile(yaws, len(T)), free_z
 
 
-def local_grid(t: np.ndarray, yaw: np.ndarray, step: float, n: int, yaw_step: float, n_yaw: int):
-    """Refinement neighbourhood of K poses: a (2n+1)^2 translation grid of ``step`` metres in xy and
-    2 n_yaw + 1 yaws ``yaw_step`` apart, around each. Returns t (K * G, 3), yaw (K * G,), parent (K * G,)."""
-    o = np.arange(-n, n + 1) * step
-    ox, oy = np.meshgrid(o, o)
-    off = np.stack([ox.ravel(), oy.ravel(), np.zeros(ox.size)], 1)
-    dy = np.arange(-n_yaw, n_yaw + 1) * yaw_step
-    G = len(off) * len(dy)
-    T = (t[:, None, None, :] + off[None, :, None, :] + np.zeros((1, 1, len(dy), 1))).reshape(-1, 3)
-    Y = (yaw[:, None, None] + np.zeros((1, len(off), 1)) + dy[None, None, :]).reshape(-1)
-    parent = np.repeat(np.arange(len(t)), G)
-    return T, Y, parent
+def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config: PlacerConfig,
+             rng: np.random.Generator, fallbacks: list) -> Candidates:
+    """The candidates that get the full checks: coarse grid, projection fit to M, ``refine_rounds``
+    of local grids around the ``n_refine`` best of every coarse yaw direction (plus, for seats, the
+    yaw facing the nearest furniture seen), snapped onto the room axes, then ``n_checked`` distinct
+    ones (an equal share per coarse yaw direction). Appends the fallbacks it used to ``fallbacks``."""
+    cfg = config.candidates
+    eps = config.checks.zbuffer_eps
+    pts = fit_points(furn, cfg.n_fit_points, rng)
+    T, Y, free_z = coarse_poses(geom, furn, config, rng, fallbacks)
+    expected = expected_object_rect(geom.frustum_rect, cfg.mask_padding, cfg.mask_padding_px, geom.camera)
+
+    def fit(t, yaw):
+        return projection_fit(geom, pts, t, yaw, expected, eps, cfg.fit_chunk)
+
+    def on_support(t):  # a free-height candidate keeps the height it was sampled at
+        if not free_z:
+            t[:, 2] = support_heights(geom, furn, t[:, :2])
+        return t
+
+    iou = fit(T, Y)
+    allT, allY, allI = [T], [Y], [iou]
+    order = np.argsort(-iou, kind="stable")
+    # the projection barely tells front from back (a box fits M equally well either way), so keep
+    # the best of every coarse yaw direction: the ranking decides between them
+    ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
+    seeds = np.concatenate([top_distinct(order[ybin[order] == b], T, Y, cfg.n_refine,
+                                         cfg.coarse_spacing * cfg.seed_min_dist_factor,
+                                         np.radians(cfg.seed_min_yaw_deg)) for b in np.unique(ybin)]).astype(np.int64)
+    st, sy, siou = T[seeds], Y[seeds], iou[seeds]
+    step = cfg.refine_step
+    for _ in range(cfg.refine_rounds):
+        rt, ry, _ = local_grid(st, sy, step, cfg.refine_n, cfg.refine_yaw_step, cfg.refine_n_yaw)
+        ri = fit(on_support(rt), ry)
+        allT.append(rt)
+        allY.append(ry)
+        allI.append(ri)
+        n_g = len(rt) // max(len(st), 1)
+        best = ri.reshape(len(st), n_g).argmax(1) + np.arange(len(st)) * n_g
+        better = ri[best] > siou
+        st = np.where(better[:, None], rt[best], st)
+        sy = np.where(better, ry[best], sy)
+        siou = np.maximum(siou, ri[best])
+        step *= 0.5
+    if cfg.seat_bearing_yaws and is_seat(category):
+        d = config.descriptors
+        by, found = furniture_bearing(geom.bev, st, d.bearing_k, d.bearing_max_dist, d.bearing_min_dist)
+        if found.any():
+            # one 3 x 3 local grid around each bearing: the bearing itself is only a few degrees off
+            bt, byw, _ = local_grid(st[found], by[found], cfg.refine_step, 1, cfg.refine_yaw_step, cfg.refine_n_yaw)
+            allT.append(on_support(bt))
+            allY.append(byw)
+            allI.append(fit(bt, byw))
+    T, Y, iou = np.concatenate(allT), np.concatenate(allY), np.concatenate(allI)
+    n_generated = len(T)
+
+    if cfg.axis_snap > 0:  # furniture a few degrees off the room axes stands on them
+        Y = snap_to_axes(Y, geom.room_yaw, cfg.axis_snap)
+    order = np.argsort(-iou, kind="stable")
+    ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
+    n_dir = 4 * (cfg.n_between_yaws + 1)
+    share = -(-cfg.n_checked // n_dir)
+    pick = np.concatenate([dedupe(order[ybin[order] == b], T, Y, share, cfg.dedupe_cell, np.radians(cfg.dedupe_yaw_deg))
+                           for b in np.unique(ybin)])
+    return Candidates(T[pick], wrap_angle(Y[pick]), iou[pick], int(n_generated), bool(free_z))

@@ -1,24 +1,15 @@
-"""Per-candidate geometric descriptors, shared by the heuristic ranking (``geo``) and the learned
-scorer's features. Every function takes N candidate poses (t (N, 3), yaw (N,)) and returns (N,)
-arrays. World z up, metres, radians."""
+"""The descriptors stage: what the ranking sees of each candidate (``records.Descriptors``), shared
+by the ``geo`` heuristic and the learned scorer's features. Every function takes N candidate poses
+(t (N, 3), yaw (N,)) and returns (N,) arrays. World z up, metres, radians."""
 from __future__ import annotations
 
 import numpy as np
 
-from ..geometry.projection import rect_area
-from ..geometry.walls import FREE, OCCUPIED, OUTSIDE, UNKNOWN, WALL
-
-MAX_WALL_DIST = 5.0
-
-
-def rect_iou(rect: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    """IoU (N,) of inclusive pixel rectangles (N, 4) with one rectangle ref (4,)."""
-    r = np.asarray(rect, np.int64)
-    iu0, iv0 = np.maximum(r[:, 0], ref[0]), np.maximum(r[:, 1], ref[1])
-    iu1, iv1 = np.minimum(r[:, 2], ref[2]), np.minimum(r[:, 3], ref[3])
-    inter = np.maximum(iu1 - iu0 + 1, 0) * np.maximum(iv1 - iv0 + 1, 0)
-    union = rect_area(r) + rect_area(np.asarray(ref)[None])[0] - inter
-    return np.where(union > 0, inter / np.maximum(union, 1), 0.0)
+from ..config import DescriptorConfig
+from ..geometry.bev import FREE, OCCUPIED, OUTSIDE, UNKNOWN, WALL, BEVMap, furniture_bearing, labels_along_front
+from ..geometry.collision import FurnitureGeometry
+from ..geometry.scene import SceneGeometry
+from .records import Candidates, Checks, Descriptors
 
 
 def rect_edge_errors(rect: np.ndarray, ref: np.ndarray, scale: float) -> np.ndarray:
@@ -29,51 +20,41 @@ def rect_edge_errors(rect: np.ndarray, ref: np.ndarray, scale: float) -> np.ndar
     return d / max(scale, 1.0)
 
 
-def wall_distances(walls: list, t: np.ndarray, yaw: np.ndarray, half_extent: np.ndarray) -> np.ndarray:
+def wall_distances(walls: list, t: np.ndarray, yaw: np.ndarray, half_extent: np.ndarray, extent_margin: float,
+                   max_dist: float, min_dist: float) -> np.ndarray:
     """Free distance (N, 4) from the object's faces to the nearest observed wall, along its back
     (-x), front (+x), left (+y) and right (-y) directions: the distance along the ray from the
-    footprint centre to the wall, minus the half extent (2,) of the footprint in that direction.
-    ``MAX_WALL_DIST`` where no wall is hit."""
+    footprint centre to the wall, minus the half extent (2,) of the footprint in that direction;
+    ``max_dist`` where no wall is hit, clipped to [min_dist, max_dist]."""
     c, s = np.cos(yaw), np.sin(yaw)
     dirs = np.stack([np.stack([-c, -s], -1), np.stack([c, s], -1), np.stack([-s, c], -1), np.stack([s, -c], -1)], 1)
     half = np.array([half_extent[0], half_extent[0], half_extent[1], half_extent[1]])
-    out = np.full((len(t), 4), MAX_WALL_DIST)
+    out = np.full((len(t), 4), max_dist)
     xy = np.asarray(t)[:, :2]
     for w in walls:
-        n = w.plane[:2] / np.linalg.norm(w.plane[:2])
-        off = w.plane[3] / np.linalg.norm(w.plane[:2])
-        d0 = xy @ n + off  # signed distance of the centre, > 0 in front of the wall
+        n = w.normal_xy
+        d0 = w.distance_xy(xy)  # signed distance of the centre, > 0 in front of the wall
         denom = dirs @ n  # (N, 4): < 0 when moving toward the wall
         with np.errstate(divide="ignore", invalid="ignore"):
             lam = np.where(denom < -1e-6, -d0[:, None] / denom, np.inf)
         fin = np.isfinite(lam)
         hit = xy[:, None, :] + np.where(fin, lam, 0.0)[..., None] * dirs
-        along = hit @ np.array([-n[1], n[0]])
-        ok = fin & (lam >= 0) & (along >= w.extent[0] - 0.3) & (along <= w.extent[1] + 0.3)
-        out = np.minimum(out, np.where(ok, lam - half, MAX_WALL_DIST))
-    return np.clip(out, -1.0, MAX_WALL_DIST)
+        ok = fin & (lam >= 0) & w.spans(w.along(hit), extent_margin)
+        out = np.minimum(out, np.where(ok, lam - half, max_dist))
+    return np.clip(out, min_dist, max_dist)
 
 
-def labels_along_front(bev, t: np.ndarray, yaw: np.ndarray, distances) -> np.ndarray:
-    """BEV labels (N, K) at signed ``distances`` (K,) metres from each footprint centre t (N, 3)
-    along its front direction (negative = behind); UNKNOWN off the map."""
-    xy = np.asarray(t)[:, :2]
-    front = np.stack([np.cos(yaw), np.sin(yaw)], -1)
-    i, j, ok = bev.cell_of(xy[:, None, :] + np.asarray(distances)[None, :, None] * front[:, None, :])
-    return np.where(ok, bev.label[i, j], UNKNOWN)
-
-
-def bev_profile(bev, t: np.ndarray, yaw: np.ndarray, distances=(0.3, 0.6, 1.0, 1.5)) -> dict:
-    """Share of BEV labels sampled along the front direction at ``distances`` beyond the footprint
-    centre: {"ahead_free", "ahead_blocked", "ahead_unknown"} (N,) each, plus "under_occupied" (N,),
-    1 when the footprint centre's cell is OCCUPIED, WALL or OUTSIDE."""
+def bev_profile(bev: BEVMap, t: np.ndarray, yaw: np.ndarray, distances) -> dict:
+    """Share of BEV labels sampled along the front direction at ``distances`` (metres) beyond the
+    footprint centre: {"ahead_free", "ahead_blocked", "ahead_unknown"} (N,) each, plus
+    "under_occupied" (N,), 1 when the footprint centre's cell is OCCUPIED, WALL or OUTSIDE."""
     lab = labels_along_front(bev, t, yaw, distances)
     lab0 = labels_along_front(bev, t, yaw, (0.0,))[:, 0]
     return {"ahead_free": (lab == FREE).mean(1), "ahead_blocked": np.isin(lab, (OCCUPIED, WALL, OUTSIDE)).mean(1),
             "ahead_unknown": (lab == UNKNOWN).mean(1), "under_occupied": np.isin(lab0, (OCCUPIED, WALL, OUTSIDE)) * 1.0}
 
 
-def furniture_front_back(bev, t: np.ndarray, yaw: np.ndarray, distances=(0.3, 0.45, 0.6, 0.8, 1.0)) -> dict:
+def furniture_front_back(bev: BEVMap, t: np.ndarray, yaw: np.ndarray, distances) -> dict:
     """Share of BEV cells holding furniture (OCCUPIED, not wall) at ``distances`` metres from the
     footprint centre straight ahead and straight behind: {"furniture_ahead", "furniture_behind"}
     (N,) each. A seat faces its table or desk: furniture ahead, not behind."""
@@ -94,34 +75,33 @@ def faces_camera(t: np.ndarray, yaw: np.ndarray, camera_center: np.ndarray) -> n
     return v[:, 0] * np.cos(yaw) + v[:, 1] * np.sin(yaw)
 
 
-def furniture_bearing(bev, t: np.ndarray, k: int = 8, max_dist: float = 1.2, min_dist: float = 0.15):
-    """Direction to the nearest furniture seen around each footprint centre t (N, 3): the world yaw
-    (N,) of the mean unit vector to the ``k`` nearest OCCUPIED BEV cells between ``min_dist`` and
-    ``max_dist`` metres, and found (N,) bool (False where no such cell: yaw 0). A seat at a round or
-    rectangular table faces along this bearing."""
-    xy = np.asarray(t, np.float64)[:, :2]
-    occ = np.argwhere(bev.label == OCCUPIED)
-    yaw, found = np.zeros(len(xy)), np.zeros(len(xy), bool)
-    if len(occ) == 0 or len(xy) == 0:
-        return yaw, found
-    from scipy.spatial import cKDTree
-
-    C = bev.origin + (occ + 0.5) * bev.cell
-    # cells nearer than min_dist (at most ~30 of them at 5 cm) are skipped, so ask for more than k
-    q = min(k + int(np.ceil(np.pi * (min_dist / bev.cell + 1) ** 2)), len(C))
-    r, idx = cKDTree(C).query(xy, k=q, distance_upper_bound=max_dist)
-    r, idx = r.reshape(len(xy), q), idx.reshape(len(xy), q)
-    ok = np.isfinite(r) & (r >= min_dist)
-    ok &= np.cumsum(ok, 1) <= k
-    u = (C[np.where(ok, idx, 0)] - xy[:, None, :]) / np.where(ok, r, 1.0)[..., None]
-    v = (u * ok[..., None]).sum(1)
-    found = ok.any(1) & (np.hypot(v[:, 0], v[:, 1]) > 1e-9)
-    yaw = np.where(found, np.arctan2(v[:, 1], v[:, 0]), 0.0)
-    return yaw, found
-
-
-def faces_nearest_furniture(bev, t: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """cos of the angle (N,) between each candidate's front and ``furniture_bearing``; 0 where no
-    furniture is seen within reach."""
-    b, found = furniture_bearing(bev, t)
+def faces_nearest_furniture(bev: BEVMap, t: np.ndarray, yaw: np.ndarray, config: DescriptorConfig) -> np.ndarray:
+    """cos of the angle (N,) between each candidate's front and the bearing of the nearest furniture
+    seen (``geometry.bev.furniture_bearing``); 0 where no furniture is within reach."""
+    b, found = furniture_bearing(bev, t, config.bearing_k, config.bearing_max_dist, config.bearing_min_dist)
     return np.where(found, np.cos(np.asarray(yaw) - b), 0.0)
+
+
+def compute(geom: SceneGeometry, furn: FurnitureGeometry, cands: Candidates, checks: Checks,
+            config: DescriptorConfig = DescriptorConfig()) -> Descriptors:
+    """Every descriptor (``records.Descriptors``) of the checked candidates."""
+    t, yaw = cands.t, cands.yaw
+    half = 0.5 * (furn.bounds[1, :2] - furn.bounds[0, :2])
+    wd = wall_distances(geom.walls, t, yaw, half, geom.wall_extent_margin, config.max_wall_dist, config.min_wall_dist)
+    fr = checks.frustum
+    # M's rectangle in pixel indices (the frustum's corners are on the outer pixel edges)
+    u0, v0, u1, v1 = geom.frustum.corners_uv[0].tolist() + geom.frustum.corners_uv[2].tolist()
+    mrect = np.array([u0 + 0.5, v0 + 0.5, u1 - 0.5, v1 - 0.5])
+    edges = rect_edge_errors(fr.rect, mrect, max(mrect[2] - mrect[0], mrect[3] - mrect[1]) + 1)
+    return Descriptors(
+        fit_iou=cands.fit_iou, overflow=fr.value, coverage=fr.coverage, inside_frustum=fr.inside,
+        edge_left=edges[:, 0], edge_top=edges[:, 1], edge_right=edges[:, 2], edge_bottom=edges[:, 3],
+        wall_back=wd[:, 0], wall_front=wd[:, 1], wall_left=wd[:, 2], wall_right=wd[:, 3], wall_pen=checks.wall.value,
+        axis_align=axis_alignment(yaw, geom.room_yaw), faces_camera=faces_camera(t, yaw, geom.camera.center),
+        **bev_profile(geom.bev, t, yaw, config.ahead),
+        hidden=checks.free_space.hidden, behind_structure=checks.free_space.behind_structure,
+        collision=checks.collision.value, collides=checks.collision.collides * 1.0, n_failed=checks.n_failed,
+        cam_dist=np.linalg.norm(t[:, :2] - geom.camera.center[:2], axis=1), support_gap=checks.support.value,
+        **furniture_front_back(geom.bev, t, yaw, config.furniture_reach),
+        faces_nearest_furniture=faces_nearest_furniture(geom.bev, t, yaw, config),
+    )

@@ -15,15 +15,15 @@ from gopi_geo.io import save_case
 from gopi_geo.types import Placement, Pose
 
 
-def _crash(scene, furniture, seed):
+def _crash(scene, furniture, **options):
     raise RuntimeError("boom")
 
 
-def _slow(scene, furniture, seed):
+def _slow(scene, furniture, **options):
     time.sleep(30)
 
 
-def _offset(scene, furniture, seed):
+def _offset(scene, furniture, **options):
     """Not a real method: a fixed pose (used to check that placements round-trip)."""
     return Placement(Pose([1.0, 2.0, 0.25], 0.5), 0.3, "offset")
 
@@ -40,12 +40,16 @@ def data(tmp_path_factory):
 
 def test_registry(monkeypatch):
     monkeypatch.setattr(methods, "_REGISTERED", {})
-    assert {"trivial", "geo", "geo+scorer"} <= set(methods.available_methods())
-    assert methods.BUILTIN["geo"] == "gopi_geo.placer.methods:geo"  # listed, imported only when asked for
-    assert methods.get_method("trivial") is methods.trivial
+    from gopi_geo.placer.trivial import trivial
+
+    # the core's own methods, and the learned ones from the package's entry points (named, not imported)
+    assert set(methods.available_methods()) == {"trivial", "geo", "geo+scorer", "geo+gb"}
+    assert methods.CORE["geo"] == "gopi_geo.placer.methods:geo"
+    assert methods._entry_points()["geo+scorer"] == "gopi_geo.scorer.methods:geo_scorer"
+    assert methods.get_method("trivial") is trivial
     methods.register("mine")(_crash)
     assert methods.get_method("mine") is _crash and "mine" in methods.available_methods()
-    assert methods.get_method("gopi_geo.methods:trivial") is methods.trivial
+    assert methods.get_method("gopi_geo.placer.trivial:trivial") is trivial
     with pytest.raises(GopiInputError, match="unknown method"):
         methods.get_method("nope")
     with pytest.raises(GopiInputError, match="reserved"):

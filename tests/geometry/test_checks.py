@@ -3,9 +3,10 @@ import pytest
 
 from gopi_geo import furniture
 from gopi_geo.bench.boxroom import box_mesh
-from gopi_geo.geometry.checks import check_all, check_frustum, check_support, check_walls
+from gopi_geo.config import SceneConfig
+from gopi_geo.geometry.checks import check_frustum, check_support, check_walls
 from gopi_geo.geometry.collision import prepare_furniture
-from gopi_geo.geometry.scene import GeometryConfig, analyze_scene
+from gopi_geo.geometry.scene import analyze_scene
 from gopi_geo.types import Pose
 
 
@@ -59,12 +60,8 @@ def test_frustum_check_inside_and_outside_m(geom, scene, box_room):
     assert not r.passed[1] and r.value[1] > 0.9 and r.inside[1] == 0.0
 
 
-def test_check_all_and_determinism(geom, scene, cube, box_room):
-    t = np.array([box_room.to_world(Pose([0.0, -1.0, 0.0], 0.0)).t])
-    out = check_all(geom, cube, t, np.zeros(1))
-    assert set(out) == {"collision", "free_space", "support", "frustum", "walls", "passed"}
-    assert out["passed"].shape == (1,)
-    g2 = analyze_scene(scene, GeometryConfig())
+def test_scene_analysis_is_deterministic(geom, scene):
+    g2 = analyze_scene(scene, SceneConfig(), seed=0)
     np.testing.assert_array_equal(g2.points, geom.points)
     np.testing.assert_array_equal(g2.support.floor, geom.support.floor)
     assert g2.room_yaw == geom.room_yaw and g2.grid.n_occupied == geom.grid.n_occupied

@@ -5,8 +5,8 @@ import pytest
 from gopi_geo import furniture
 from gopi_geo.bench.boxroom import box_mesh
 from gopi_geo.errors import GopiInputError
-from gopi_geo.geometry.collision import (check_collision, check_free_space, check_poses, occupancy_grid,
-                                         pose_points, prepare_furniture)
+from gopi_geo.geometry.collision import check_collision, check_free_space, check_poses, occupancy_grid, prepare_furniture
+from gopi_geo.transforms import pose_points
 from gopi_geo.geometry.scene import analyze_scene
 from gopi_geo.types import Pose
 

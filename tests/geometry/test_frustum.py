@@ -3,7 +3,7 @@ import pytest
 
 from gopi_geo.errors import GopiInputError
 from gopi_geo.geometry.frustum import (FrustumConfig, frustum_from_rect, frustum_signed_distances,
-                                       insertion_frustum, sample_frustum_points)
+                                       insertion_frustum)
 
 
 def test_signed_distances_of_known_points(axis_camera):
@@ -35,21 +35,6 @@ def test_near_far_from_ring_depth(axis_camera):
     depth[:] = 0.0
     fr = insertion_frustum(depth, mask, axis_camera, FrustumConfig(near_min=0.2, default_length=5.0))
     assert fr.source == "fixed" and fr.z_near == 0.2 and fr.z_far == pytest.approx(5.2)
-
-
-def test_boundary_samples_lie_on_the_scaffold(axis_camera):
-    fr = frustum_from_rect(axis_camera, (40, 40, 59, 59), 1.0, 4.0)
-    P, kind = sample_frustum_points(fr, spacing=0.05)
-    d = frustum_signed_distances(fr, P)
-    np.testing.assert_allclose(d.max(1), 0.0, atol=1e-12)  # on a lateral plane, inside the others
-    z = P[:, 2]
-    assert z.min() == pytest.approx(1.0) and z.max() == pytest.approx(4.0)
-    assert set(np.unique(kind)) == {0, 1, 2, 3, 4, 5}
-    # lateral surface j: its own plane is the max
-    lat = kind < 4
-    np.testing.assert_allclose(d[lat, kind[lat]], 0.0, atol=1e-12)
-    # spacing about 5 cm along depth
-    assert len(np.unique(np.round(P[kind == 0, 2], 9))) == 61
 
 
 def test_bad_input(axis_camera):

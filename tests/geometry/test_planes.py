@@ -29,16 +29,16 @@ def test_ransac_horizontal_ignores_a_bigger_tilted_plane():
     ramp_xy = rng.uniform(-2, 2, (1200, 2))
     ramp = np.c_[ramp_xy, 0.5 * ramp_xy[:, 0] + 1.0]  # 26.6 degrees: rejected as not horizontal
     P = np.concatenate([floor, ramp])
-    pl, inl = ransac_plane(P, rng, threshold=0.01, kind="horizontal")
+    pl, inl = ransac_plane(P, rng, threshold=0.01, n_hyp=256, n_score=3000, kind="horizontal", max_tilt_deg=10.0)
     assert abs(abs(pl[2]) - 1.0) < 1e-12 and plane_distance(pl, [0, 0, -0.3]) == pytest.approx(0.0, abs=1e-12)
     assert inl[:400].all() and inl[400:].sum() < 30
-    pl, _ = ransac_plane(P, rng, threshold=0.01, kind="any")
+    pl, _ = ransac_plane(P, rng, threshold=0.01, n_hyp=256, n_score=3000, kind="any", max_tilt_deg=90.0)
     assert abs(pl[2]) < 0.95  # unconstrained: the larger ramp wins
 
 
 def test_floor_and_ceiling_of_the_box_room(scene, box_room):
     P, _, _ = backproject_valid(scene.depth, scene.camera)
-    sp = fit_support_planes(P[::3], scene.camera.center, np.random.default_rng(0))
+    sp = fit_support_planes(P[::3], scene.camera.center)
     assert sp.floor_source == "ransac" and sp.ceiling_source == "ransac"
     xy = np.array([[0.0, 0.0], [3.0, -2.0]])
     np.testing.assert_allclose(sp.floor_z(xy), box_room.floor_z, atol=1e-5)   # 0.35 (float32 depth: ~1e-6 m)
@@ -88,11 +88,11 @@ def test_horizontal_planes_peaks_not_walls():
     floor = np.full(800, 0.35) + rng.normal(0, 0.005, 800)
     table = np.full(300, 1.10) + rng.normal(0, 0.005, 300)
     wall = rng.uniform(0.35, 2.5, 2000)  # a vertical surface: no peak
-    planes = horizontal_planes(np.r_[floor, table, wall], 0.03, 150)
+    planes = horizontal_planes(np.r_[floor, table, wall], 0.03, 150, 0.01, 2.0)
     hs = [h for h, _ in planes]
     assert len(hs) == 2
     assert hs[0] == pytest.approx(0.35, abs=0.005) and hs[1] == pytest.approx(1.10, abs=0.01)
-    assert horizontal_planes(wall, 0.03, 100) == []
+    assert horizontal_planes(wall, 0.03, 100, 0.01, 2.0) == []
 
 
 def test_floor_of_a_tilt_free_fit_far_from_origin():
@@ -101,7 +101,7 @@ def test_floor_of_a_tilt_free_fit_far_from_origin():
     xy = rng.uniform([-40, 20], [-36, 24], (3000, 2))
     P = np.c_[xy, np.full(3000, -1.629) + rng.normal(0, 0.004, 3000)]
     wall = np.c_[np.full(1500, -36.0), rng.uniform(20, 24, 1500), rng.uniform(-1.6, 0.9, 1500)]
-    sp = fit_support_planes(np.r_[P, wall], np.array([-38.0, 22.0, 0.1]), rng)
+    sp = fit_support_planes(np.r_[P, wall], np.array([-38.0, 22.0, 0.1]))
     assert sp.floor_source == "ransac"
     np.testing.assert_allclose(sp.floor[:3], [0, 0, 1])
     assert float(sp.floor_z(np.array([-40.0, 24.0]))) == pytest.approx(-1.629, abs=0.003)

@@ -18,7 +18,7 @@ def test_visible_rect_under_known_occluder(axis_camera):
     depth[:, :60] = 6.0          # a wall behind the box elsewhere
     mask = np.zeros((100, 100), bool)
     mask[25:76, 30:60] = True    # M: columns 30..59, rows 25..75
-    vis, pix, ok, z = zbuffer_visibility(axis_camera, P, depth, mask)
+    vis, pix, ok, z = zbuffer_visibility(axis_camera, P, depth, mask, 0.03)
     assert ok.all() and np.allclose(z, 4.0)
     rect = visible_rect(pix[None], vis[None], 100)[0]
     assert rect.tolist() == [25, 25, 59, 75]
@@ -27,7 +27,7 @@ def test_visible_rect_under_known_occluder(axis_camera):
     assert r == 1.0 - (30 * 51) / (35 * 51)  # |R \ M| / |R| = 5 columns of 35
     assert mask_coverage(pix[None], vis[None], mask, cell=1)[0] == 1.0
     # behind the occluder everywhere: nothing visible
-    vis2, pix2, _, _ = zbuffer_visibility(axis_camera, P, np.full((100, 100), 2.0, np.float32))
+    vis2, pix2, _, _ = zbuffer_visibility(axis_camera, P, np.full((100, 100), 2.0, np.float32), None, 0.03)
     assert not vis2.any()
     assert visible_rect(pix2[None], vis2[None], 100)[0].tolist() == list(EMPTY_RECT)
     assert overflow_ratio(np.array([EMPTY_RECT]), sat)[0] == 1.0

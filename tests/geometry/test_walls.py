@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from gopi_geo.geometry.scene import analyze_scene
-from gopi_geo.geometry.walls import FREE, OUTSIDE, WALL, Wall, room_yaw, wall_penetration
+from gopi_geo.geometry.bev import FREE, OUTSIDE, WALL
+from gopi_geo.geometry.walls import Wall, room_yaw, wall_penetration
 
 
 def _axis(a):

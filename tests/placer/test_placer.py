@@ -48,7 +48,7 @@ def test_places_box_on_floor_inside_mask_back_to_wall(backed_case, cabinet):
     assert 1 <= len(p.alternatives) <= 3
     for a in p.alternatives:  # alternatives are distinct
         assert np.linalg.norm(a.pose.t[:2] - p.pose.t[:2]) >= 0.3 or abs(wrap_angle(a.pose.yaw - p.pose.yaw)) >= np.radians(30)
-    assert set(p.timing_s) >= {"scene_analysis", "coarse", "refine", "checks", "rank", "total"}
+    assert set(p.timing_s) >= {"scene_analysis", "candidates", "checks", "descriptors", "rank", "total"}
 
 
 def test_same_seed_same_pose(backed_case, cabinet):
@@ -73,39 +73,42 @@ def test_impossible_request_is_not_feasible():
 
 def test_bad_arguments_raise(backed_case, cabinet):
     _, scene, _ = backed_case
-    with pytest.raises(GopiInputError, match="k: must be >= 1"):
+    with pytest.raises(GopiInputError, match="k: must be an integer >= 1"):
         Placer().place(scene, cabinet, k=0)
     with pytest.raises(GopiInputError, match="furniture: expected a FurniturePrior"):
         Placer().place(scene, "chair")
 
 
 def _desc(**over):
-    d = {"fit_iou": 0.8, "n_failed": 0.0, "wall_back": 1.0, "faces_camera": 0.0, "axis_align": 1.0,
-         "ahead_blocked": 0.0, "ahead_free": 0.0, "furniture_ahead": 0.0, "furniture_behind": 0.0}
-    d.update(over)
-    return {k: np.array([v], float) for k, v in d.items()}
+    from gopi_geo.placer import Descriptors
+
+    d = dict.fromkeys(Descriptors.names(), 0.0)
+    d.update({"fit_iou": 0.8, "wall_back": 1.0, "axis_align": 1.0}, **over)
+    return Descriptors(**{k: np.array([v], float) for k, v in d.items()})
 
 
 def test_heuristic_armchair_backs_onto_walls_and_faces_furniture():
-    from gopi_geo.placer import HeuristicWeights, heuristic_score
+    from gopi_geo.config import HeuristicWeights
+    from gopi_geo.placer import heuristic_score
 
     w = HeuristicWeights()
     base = heuristic_score(_desc(), "armchair")[0]
     backed = heuristic_score(_desc(wall_back=0.0), "armchair")[0]
     facing = heuristic_score(_desc(ahead_blocked=1.0), "armchair")[0]
-    assert backed - base == pytest.approx(w.back_to_wall * (1.0 - np.exp(-1.0 / 0.15)))
-    assert facing - base == pytest.approx(w.faces_furniture)
+    assert backed - base == pytest.approx(0.6 * (1.0 - np.exp(-1.0 / 0.15)))
+    assert facing - base == pytest.approx(0.5)
     # a chair with its table straight ahead beats the same chair turned round (table behind it)
     to_table = heuristic_score(_desc(ahead_blocked=1.0, furniture_ahead=0.6), "chair")[0]
     turned = heuristic_score(_desc(furniture_behind=0.6), "chair")[0]
-    assert to_table - turned == pytest.approx(w.faces_furniture + 1.2 * w.furniture_front_back)
+    assert to_table - turned == pytest.approx(0.5 + 1.2 * 1.0)
+    assert (w.back_to_wall, w.faces_furniture, w.furniture_front_back) == (0.6, 0.5, 1.0)  # the numbers above
     # a free-standing category gets neither term, and a failed check costs more than the back-to-wall bonus
     assert heuristic_score(_desc(wall_back=0.0), "floor_lamp")[0] == heuristic_score(_desc(), "floor_lamp")[0]
     assert heuristic_score(_desc(wall_back=0.0, n_failed=1.0), "armchair")[0] < base
 
 
 def test_snap_to_axes_only_near_an_axis():
-    from gopi_geo.placer.placer import snap_to_axes
+    from gopi_geo.placer.poses import snap_to_axes
 
     room = 0.3
     yaw = room + np.radians([3.0, -4.0, 92.0, 180.0 + 4.9, 20.0, 45.0, -96.0])
@@ -116,7 +119,8 @@ def test_snap_to_axes_only_near_an_axis():
 
 
 def test_furniture_front_back_on_a_known_map():
-    from gopi_geo.geometry.walls import BEVMap, FREE, OCCUPIED, WALL
+    from gopi_geo.config import DescriptorConfig
+    from gopi_geo.geometry.bev import FREE, OCCUPIED, WALL, BEVMap
     from gopi_geo.placer.descriptors import furniture_front_back
 
     label = np.full((40, 40), FREE, np.uint8)  # 0.1 m cells from (-2, -2)
@@ -124,7 +128,7 @@ def test_furniture_front_back_on_a_known_map():
     label[:12, :] = WALL  # a wall for x < -0.8 (not furniture)
     bev = BEVMap(np.array([-2.0, -2.0]), 0.1, label, np.zeros(label.shape, np.float32))
     t = np.zeros((2, 3))
-    f = furniture_front_back(bev, t, np.array([0.0, np.pi]))  # facing +x (the table), facing -x
+    f = furniture_front_back(bev, t, np.array([0.0, np.pi]), DescriptorConfig().furniture_reach)  # facing +x, -x
     # samples at 0.3, 0.45, 0.6, 0.8, 1.0 m: 0.6 and 0.8 fall on the table
     np.testing.assert_allclose(f["furniture_ahead"], [0.4, 0.0])
     np.testing.assert_allclose(f["furniture_behind"], [0.0, 0.4])  # the wall behind the first never counts
@@ -133,7 +137,7 @@ def test_furniture_front_back_on_a_known_map():
 def test_ranker_gets_the_placers_own_heuristic(backed_case, cabinet):
     from dataclasses import replace
 
-    from gopi_geo.placer import HeuristicWeights, PlacerConfig
+    from gopi_geo.config import HeuristicWeights, PlacerConfig, RankConfig
 
     class Recorder:
         def score_candidates(self, cs, heuristic=None):
@@ -142,29 +146,30 @@ def test_ranker_gets_the_placers_own_heuristic(backed_case, cabinet):
 
     _, scene, _ = backed_case
     rec = Recorder()
-    cfg = PlacerConfig(weights=replace(HeuristicWeights(), back_to_wall=5.0, axis=0.0))
+    cfg = PlacerConfig(ranking=RankConfig(weights=replace(HeuristicWeights(), back_to_wall=5.0, axis=0.0)))
     Placer(cfg, ranker=rec).place(scene, cabinet, seed=0)
     np.testing.assert_array_equal(rec.heuristic, Placer(cfg).heuristic(rec.cs))
     assert not np.array_equal(rec.heuristic, Placer().heuristic(rec.cs))  # the configured weights, not the defaults
 
 
 def test_furniture_bearing_on_a_known_map():
-    from gopi_geo.geometry.walls import BEVMap, FREE, OCCUPIED
-    from gopi_geo.placer.descriptors import faces_nearest_furniture, furniture_bearing
+    from gopi_geo.config import DescriptorConfig
+    from gopi_geo.geometry.bev import FREE, OCCUPIED, BEVMap, furniture_bearing
+    from gopi_geo.placer.descriptors import faces_nearest_furniture
 
     label = np.full((40, 40), FREE, np.uint8)  # 0.1 m cells from (-2, -2)
     label[25:30, 18:22] = OCCUPIED  # a table: x in [0.5, 1.0), y in [-0.2, 0.2)
     bev = BEVMap(np.array([-2.0, -2.0]), 0.1, label, np.zeros(label.shape, np.float32))
     t = np.array([[0.0, 0.0, 0.0], [0.75, -1.0, 0.0], [-1.5, 0.0, 0.0]])
-    yaw, found = furniture_bearing(bev, t)
+    yaw, found = furniture_bearing(bev, t, 8, 1.2, 0.15)
     np.testing.assert_array_equal(found, [True, True, False])  # the third is 2 m away
     np.testing.assert_allclose(yaw[:2], [0.0, np.pi / 2], atol=1e-9)  # the nearest cells are symmetric
-    f = faces_nearest_furniture(bev, t[[0, 0, 0, 2]], np.array([0.0, np.pi / 2, np.pi, 0.0]))
+    f = faces_nearest_furniture(bev, t[[0, 0, 0, 2]], np.array([0.0, np.pi / 2, np.pi, 0.0]), DescriptorConfig())
     np.testing.assert_allclose(f, [1.0, 0.0, -1.0, 0.0], atol=1e-9)
 
 
 def test_seat_gets_the_yaw_facing_the_table_off_the_room_axes():
-    from gopi_geo.placer import PlacerConfig
+    from gopi_geo.config import CandidateConfig, PlacerConfig
 
     table = Box(Pose([1.2, 0.4, 0.0], np.radians(25.0)), (0.8, 0.8, 0.75))
     a = np.radians(25.0)  # a table turned 25 deg off the room axes; the chair behind it (seen from the camera), facing it
@@ -177,7 +182,7 @@ def test_seat_gets_the_yaw_facing_the_table_off_the_room_axes():
         return np.degrees(np.abs(wrap_angle(cs.yaw - ref.yaw)).min()), cs
 
     with_bearing, cs = nearest_yaw_error(PlacerConfig())
-    without, _ = nearest_yaw_error(PlacerConfig(seat_bearing_yaws=False))
+    without, _ = nearest_yaw_error(PlacerConfig(candidates=CandidateConfig(seat_bearing_yaws=False)))
     assert with_bearing < 5.0 and without > 10.0, (with_bearing, without)
     near = np.abs(wrap_angle(cs.yaw - ref.yaw)) < np.radians(5)
     assert cs.desc["faces_nearest_furniture"][near].max() > 0.95  # and it knows it faces the table

@@ -6,10 +6,11 @@ import pytest
 
 from gopi_geo import furniture
 from gopi_geo.bench.boxroom import Box, BoxRoom, box_mesh, look_at
-from gopi_geo.placer import Placer
-from gopi_geo.placer.placer import CandidateSet, candidate_descriptors, expected_object_rect, projection_fit
-from gopi_geo.geometry.checks import check_all
-from gopi_geo.scorer.features import DESCRIPTORS, FeatureConfig, candidate_features, feature_names, pose_distance
+from gopi_geo.categories import yaw_error
+from gopi_geo.placer import Candidates, CandidateSet, Descriptors, Placer, descriptors
+from gopi_geo.placer.checks import run_checks
+from gopi_geo.placer.fit import expected_object_rect, projection_fit
+from gopi_geo.scorer.features import DESCRIPTORS, FeatureConfig, candidate_features, feature_names, label_distance
 from gopi_geo.scorer.model import CandidateScorer
 from gopi_geo.types import Pose, SceneObservation
 
@@ -37,12 +38,14 @@ def backed():
 def _candidate_set(scene, prior, t, yaw):
     """A CandidateSet of hand-made poses (N, 3), (N,), built like the placer builds its own."""
     pl = Placer()
+    cfg = pl.config
     cs = pl.candidates(scene, prior, 0)  # the analysed scene and furniture
-    mr = expected_object_rect(scene.mask_rect, pl.config.mask_padding, pl.config.mask_padding_px, scene.camera)
-    iou, _ = projection_fit(cs.geom, cs.furn.points, t, yaw, mr, pl.config.geometry.zbuffer_eps)
-    checks = check_all(cs.geom, cs.furn, t, yaw, pl.config.geometry)
-    desc = candidate_descriptors(cs.geom, cs.furn, prior, t, yaw, checks, iou)
-    return CandidateSet(t, yaw, checks, desc, cs.geom, cs.furn, prior, len(t), [])
+    mr = expected_object_rect(scene.mask_rect, cfg.candidates.mask_padding, cfg.candidates.mask_padding_px, scene.camera)
+    iou = projection_fit(cs.geom, cs.furn.points, t, yaw, mr, cfg.checks.zbuffer_eps, cfg.candidates.fit_chunk)
+    cands = Candidates(t, yaw, iou, len(t))
+    checks = run_checks(cs.geom, cs.furn, cands, cfg.checks, [])
+    desc = descriptors.compute(cs.geom, cs.furn, cands, checks, cfg.descriptors)
+    return CandidateSet(cands, checks, desc, cs.geom, cs.furn, prior)
 
 
 def test_features_shapes_and_frame(backed):
@@ -58,7 +61,14 @@ def test_features_shapes_and_frame(backed):
     assert X[1, names.index("wall_front")] == pytest.approx(0.0, abs=0.02)
     # context points are in the candidate frame: flipping the yaw mirrors x and y
     np.testing.assert_allclose(P[1, :, :2], -P[0, :, :2], atol=1e-5)
-    assert set(DESCRIPTORS) <= set(cs.desc)
+    assert set(DESCRIPTORS) == set(Descriptors.names())  # every placer descriptor is a scorer column
+
+
+def pose_distance(t, yaw, ref_t, ref_yaw, symmetry=1, yaw_weight=0.3, plain_yaw_weight=0.0):
+    """The training label of poses against a reference, from their errors."""
+    e_t = np.linalg.norm(np.asarray(t) - ref_t, axis=1)
+    return label_distance(e_t, np.degrees(yaw_error(yaw, ref_yaw, 1)), np.degrees(yaw_error(yaw, ref_yaw, symmetry)),
+                          yaw_weight, plain_yaw_weight)
 
 
 def test_pose_distance_symmetry():
@@ -76,20 +86,6 @@ def test_plain_yaw_weight_breaks_the_symmetric_tie():
     np.testing.assert_allclose(d, [0.0, 0.1 * np.pi, 0.05 * np.pi])
     d2 = pose_distance(t, yaw, np.zeros(3), 0.0, symmetry=2, plain_yaw_weight=0.1)
     np.testing.assert_allclose(d2, [0.0, 0.1 * np.pi, 0.3 * np.pi / 2 + 0.05 * np.pi])
-
-
-def test_label_distance_matches_pose_distance():
-    from gopi_geo.bench.metrics import yaw_error
-    from gopi_geo.scorer.features import label_distance
-
-    rng = np.random.default_rng(0)
-    t, yaw = rng.normal(size=(20, 3)), rng.uniform(-np.pi, np.pi, 20)
-    ref_t, ref_yaw = np.array([0.2, -0.1, 0.0]), 0.7
-    for sym in (0, 1, 2):
-        e_t = np.linalg.norm(t - ref_t, axis=1)
-        e_y, e_ys = np.degrees(yaw_error(yaw, ref_yaw, 1)), np.degrees(yaw_error(yaw, ref_yaw, sym))
-        np.testing.assert_allclose(label_distance(e_t, e_y, e_ys, 0.3, 0.05),
-                                   pose_distance(t, yaw, ref_t, ref_yaw, sym, 0.3, 0.05), atol=1e-9)
 
 
 def test_old_ranker_json_loads_the_old_descriptor_columns(tmp_path, backed):
@@ -158,10 +154,12 @@ def test_train_blend_cli_reports_a_blend_per_shipped_ranker(tmp_path):
     res = CliRunner().invoke(main, ["train", "blend", "--data", str(TINY), "--out", str(tmp_path), "--n-val", "2"])
     assert res.exit_code == 0, res.output
     rep = json.loads((tmp_path / "report.json").read_text())
-    assert set(rep) == {"default", "gb"}
-    for r in rep.values():
+    assert set(rep) == {"scorer.pt", "gb_ranker.pkl"}
+    for name, r in rep.items():
         assert r["heuristic_blend"] in BLENDS and len(r["blends"]) == len(BLENDS)
-    assert {p: p.read_text() for p in before} == before  # without --install the shipped weights stay as they are
+        meta = json.loads((tmp_path / f"{name}.json").read_text())  # the re-blended copy is written to --out
+        assert meta["heuristic_blend"] == r["heuristic_blend"] and (tmp_path / name).is_file()
+    assert {p: p.read_text() for p in before} == before  # the shipped weights are never written
 
 
 def test_train_blend_cli_without_val_cases_is_a_clear_error(tmp_path):

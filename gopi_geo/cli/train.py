@@ -1,7 +1,8 @@
 """`gopi-geo train scorer` (collect candidates on a benchmark, train, compare, save), `gopi-geo
-train blend` (choose the shipped rankers' heuristic blend on val), `gopi-geo train ensemble`
-(average trained rankers, blend chosen on val) and `gopi-geo train select` (compare trained rankers
-on one or more val splits)."""
+train blend` (re-choose rankers' heuristic blend on val), `gopi-geo train ensemble` (average trained
+rankers, blend chosen on val) and `gopi-geo train select` (compare trained rankers on one or more
+val splits). Every command writes under its ``--out``, never into the installed package; use the
+result with ``gopi-geo place --weights PATH`` (or ``GOPI_GEO_WEIGHTS``)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,14 +10,19 @@ from pathlib import Path
 import click
 
 
+@click.group()
+def train():
+    """Train the learned models (the candidate scorer); weights go to --out."""
+
+
 def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, workers: int, features=None):
     """The placer's candidates on the first ``n`` cases (0 = all) of ``split``, from ``cache`` when it
     holds exactly those cases, else collected and written there."""
-    from gopi_geo.bench.compare import list_cases
-    from gopi_geo.errors import GopiInputError
+    from ..io.cases import list_cases
+    from ..errors import GopiInputError
 
-    from .features import FeatureConfig, feature_names
-    from .train import CandidateData, collect
+    from ..scorer.features import FeatureConfig, feature_names
+    from ..scorer.train import CandidateData, collect
 
     cases = list_cases(data, split)
     cases = cases[:n] if n else cases
@@ -40,16 +46,6 @@ def _val_candidates(data: Path, n_val: int, cache: Path, seed: int, workers: int
     return val.relabelled(plain_yaw_weight=plain_yaw_weight) if plain_yaw_weight else val
 
 
-def _install(src: Path, dst: Path) -> None:
-    """Copy the ranker weights ``src`` and their .json over ``dst`` (a shipped ranker)."""
-    import shutil
-
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy(src, dst)
-    shutil.copy(str(src) + ".json", str(dst) + ".json")
-    click.echo(f"installed {src} as {dst}")
-
-
 # options that `train scorer` and `train blend` share
 _data_option = click.option("--data", required=True, type=click.Path(path_type=Path, exists=True), help="benchmark folder")
 _n_val_option = click.option("--n-val", default=0, show_default=True, type=click.IntRange(0),
@@ -60,7 +56,7 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
                                  help="label share (per radian) of the yaw error that ignores the object's symmetry")
 
 
-@click.command("scorer")
+@train.command("scorer")
 @_data_option
 @click.option("--out", default=Path("runs/scorer"), show_default=True, type=click.Path(path_type=Path))
 @click.option("--n-train", default=0, show_default=True, type=click.IntRange(0), help="train cases to use (0 = all)")
@@ -75,17 +71,15 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
 @_workers_option
 @_seed_option
 @_plain_yaw_option
-@click.option("--install/--no-install", default=False,
-              help="copy the better model into the package's shipped weights")
 def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, separate_wide, workers, seed,
-                     plain_yaw_weight, install):
+                     plain_yaw_weight):
     """Train the candidate scorer (neural and gradient-boosting) on DATA's train split, early-stopping
-    and selecting on its val split; writes models, training_curve.png and report.json to OUT."""
+    and selecting on its val split; writes scorer.pt, gb_ranker.pkl (each with its .json),
+    training_curve.png and report.json to OUT. Use them with `gopi-geo place --weights OUT/scorer.pt`."""
     import json
 
-    from .features import FeatureConfig
-    from .ranker import DEFAULT_MODEL, GB_MODEL
-    from .train import fit_models
+    from ..scorer.features import FeatureConfig
+    from ..scorer.train import fit_models
 
     features = FeatureConfig(wide_k=wide_context)
     out.mkdir(parents=True, exist_ok=True)
@@ -94,17 +88,15 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, se
     rep = fit_models(sets["train"], sets["val"], out, epochs, seed, features, plain_yaw_weight=plain_yaw_weight,
                      hidden=hidden, separate_wide=separate_wide)
     click.echo(json.dumps(rep, indent=2))
-    if install:  # the better model becomes the default; the GB baseline is shipped too ("geo+gb")
-        _install(out / ("scorer.pt" if rep["best"] == "nn" else "gb_ranker.pkl"), DEFAULT_MODEL)
-        _install(out / "gb_ranker.pkl", GB_MODEL)
+    click.echo(f"wrote {out / 'scorer.pt'} and {out / 'gb_ranker.pkl'} (better on val: {rep['best']})")
 
 
 def _common_features(rankers):
     """The one candidate collection (``features.common_config``) that serves all ``rankers``
     (LearnedRanker / RankerEnsemble list); a usage error when it cannot."""
-    from gopi_geo.errors import GopiInputError
+    from ..errors import GopiInputError
 
-    from .features import common_config
+    from ..scorer.features import common_config
 
     try:
         return common_config(r.features for r in rankers)
@@ -115,47 +107,53 @@ def _common_features(rankers):
 def _model_scores(ranker, data, base):
     """(N,) raw model scores of ``ranker`` on candidates collected with ``base`` features: each ranker
     reads the descriptor columns and context points it was trained on."""
-    from .features import feature_view
+    from ..scorer.features import feature_view
 
     return ranker.model_scores(*feature_view(data.X, data.P, base, ranker.features), groups=data.groups)
 
 
-@click.command("blend")
+@train.command("blend")
+@click.argument("rankers", nargs=-1, type=click.Path(path_type=Path, exists=True, dir_okay=False))
 @_data_option
-@click.option("--out", default=Path("runs/blend"), show_default=True, type=click.Path(path_type=Path))
+@click.option("--out", default=Path("runs/blend"), show_default=True, type=click.Path(path_type=Path, file_okay=False),
+              help="folder for the re-blended copies (each ranker's weights and .json) and report.json")
 @_n_val_option
 @_workers_option
 @_seed_option
 @_plain_yaw_option
-@click.option("--install/--no-install", default=False,
-              help="write the chosen blends into the shipped weights' .json files")
-def train_blend_cmd(data, out, n_val, workers, seed, plain_yaw_weight, install):
-    """Choose the heuristic blend of the shipped rankers on DATA's val split (no retraining): each
-    model's scores and the geo heuristic, both standardised per case, are added with weights
-    0, 0.25, 0.5, 1 and 2, and the weight with the smallest mean distance of the pick is kept."""
+def train_blend_cmd(rankers, data, out, n_val, workers, seed, plain_yaw_weight):
+    """Re-choose the heuristic blend of RANKERS (default: the shipped scorer.pt and gb_ranker.pkl) on
+    DATA's val split, no retraining: each model's scores and the geo heuristic, both standardised per
+    case, are added with weights 0, 0.25, 0.5, 1 and 2, and the weight with the smallest mean distance
+    of the pick is kept. Writes a copy of each ranker with its new blend to OUT."""
     import json
+    import shutil
 
-    from .ranker import DEFAULT_MODEL, GB_MODEL, _read_meta, _write_meta, load_ranker
-    from .train import choose_blend
+    from ..scorer.ranker import DEFAULT_MODEL, GB_MODEL, _read_meta, _write_meta, load_ranker
+    from ..scorer.train import choose_blend
 
-    rankers = {"default": (DEFAULT_MODEL, load_ranker(DEFAULT_MODEL)), "gb": (GB_MODEL, load_ranker(GB_MODEL))}
-    base = _common_features([r for _, r in rankers.values()])
+    paths = list(rankers) or [DEFAULT_MODEL, GB_MODEL]
+    names = [p.name for p in paths]
+    if len(set(names)) != len(names):
+        raise click.UsageError("the rankers' file names must differ (their copies go into one --out folder)")
+    loaded = [(p, load_ranker(p)) for p in paths]
+    base = _common_features([r for _, r in loaded])
     out.mkdir(parents=True, exist_ok=True)
     val = _val_candidates(data, n_val, out / "candidates_val.npz", seed, workers, base, plain_yaw_weight)
     report = {}
-    for name, (path, r) in rankers.items():
+    for path, r in loaded:
         blend, table = choose_blend(_model_scores(r, val, base), val)
-        report[name] = {"weights": str(path), "heuristic_blend": blend, "blends": table}
-        click.echo(f"{name}: heuristic_blend {blend} " + ", ".join(
+        dst = out / path.name
+        shutil.copy(path, dst)
+        _write_meta(dst, _read_meta(path) | {"heuristic_blend": blend})
+        report[path.name] = {"source": str(path), "weights": str(dst), "heuristic_blend": blend, "blends": table}
+        click.echo(f"{path.name}: heuristic_blend {blend} -> {dst}; " + ", ".join(
             f"{b}: dist {m['mean_pick_dist']:.3f} trans {100 * m['trans@0.3']:.1f} yaw {100 * m['yaw@10']:.1f} "
             f"yaw_sym {100 * m['yaw_sym@10']:.1f}" for b, m in table.items()))
-        if install:
-            _write_meta(path, _read_meta(path) | {"heuristic_blend": blend})
-            click.echo(f"installed heuristic_blend {blend} in {path}.json")
     (out / "report.json").write_text(json.dumps(report, indent=2))
 
 
-@click.command("select")
+@train.command("select")
 @click.argument("rankers", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True, dir_okay=False))
 @click.option("--data", "datas", multiple=True, required=True, type=click.Path(path_type=Path, exists=True),
               help="benchmark folder whose val split is used (repeat for several)")
@@ -171,8 +169,8 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
     mean distance is the one to ship (the rule the shipped weights were chosen by)."""
     import json
 
-    from .ranker import load_ranker
-    from .train import choose_blend
+    from ..scorer.ranker import load_ranker
+    from ..scorer.train import choose_blend
 
     loaded = [load_ranker(p) for p in rankers]
     base = _common_features(loaded)
@@ -199,7 +197,7 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
     (out / "report.json").write_text(json.dumps(report, indent=2))
 
 
-@click.command("ensemble")
+@train.command("ensemble")
 @click.argument("members", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True, dir_okay=False))
 @_data_option
 @click.option("--out", default=Path("runs/ensemble/scorer.pt"), show_default=True, type=click.Path(path_type=Path),
@@ -208,18 +206,17 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
 @_workers_option
 @_seed_option
 @_plain_yaw_option
-@click.option("--install/--no-install", default=False, help="copy the ensemble into the package's shipped weights")
-def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weight, install):
+def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weight):
     """Average trained MEMBERS (scorer.pt / gb_ranker.pkl files; their scores standardised within each
     case) into one ranker and choose its heuristic blend on DATA's val split, as `train scorer`
     does for one model; the candidates are collected once (cached beside OUT) with the features
     all members can read."""
     import json
 
-    from gopi_geo.errors import GopiInputError
+    from ..errors import GopiInputError
 
-    from .ranker import DEFAULT_MODEL, LearnedRanker, RankerEnsemble, load_ranker
-    from .train import choose_blend
+    from ..scorer.ranker import LearnedRanker, RankerEnsemble, load_ranker
+    from ..scorer.train import choose_blend
 
     loaded = [load_ranker(p) for p in members]
     if not all(isinstance(r, LearnedRanker) for r in loaded):
@@ -237,5 +234,3 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
     report = {"members": [str(p) for p in members], "heuristic_blend": ens.heuristic_blend, "blends": table}
     Path(str(out.with_suffix("")) + "_report.json").write_text(json.dumps(report, indent=2))
     click.echo(f"wrote {out}")
-    if install:
-        _install(out, DEFAULT_MODEL)

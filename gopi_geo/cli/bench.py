@@ -1,0 +1,100 @@
+"""`gopi-geo bench make | show | compare | merge`: the synthetic benchmark (a thin click layer over
+``gopi_geo.bench``)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+
+@click.group()
+def bench():
+    """The synthetic benchmark: generate, show, compare, merge."""
+
+
+def _res(value: str, name: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in value.lower().split("x"))
+        assert w > 0 and h > 0
+        return w, h
+    except Exception:
+        raise click.BadParameter(f"expected WIDTHxHEIGHT like 640x480, got {value!r}", param_hint=name) from None
+
+
+@bench.command("make")
+@click.option("--out", required=True, type=click.Path(file_okay=False), help="output folder (data/front3d-ins)")
+@click.option("--n-train", default=16676, show_default=True, type=click.IntRange(0))
+@click.option("--n-val", default=500, show_default=True, type=click.IntRange(0))
+@click.option("--n-test", default=1527, show_default=True, type=click.IntRange(0))
+@click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--workers", default=1, show_default=True, type=click.IntRange(1), help="worker processes")
+@click.option("--resolution", default="640x480", show_default=True, help="scene image size WxH (paper: 1920x1080)")
+@click.option("--object-resolution", default=256, show_default=True, type=click.IntRange(16), help="furniture view size (paper: 1024)")
+@click.option("--noise/--no-noise", default=False, show_default=True, help="depth sensor noise, grazing-angle holes, dropout")
+@click.option("--mesh/--no-mesh", "with_mesh", default=False, show_default=True, help="also write furniture/mesh.ply")
+def make_cmd(out, n_train, n_val, n_test, seed, workers, resolution, object_resolution, noise, with_mesh):
+    """Generate (or resume) a procedural Front3D-Insertion-style benchmark."""
+    from ..bench.generator.dataset import make_dataset
+    from ..bench.generator.generate import GeneratorConfig
+
+    w, h = _res(resolution, "--resolution")
+    cfg = GeneratorConfig(width=w, height=h, object_resolution=object_resolution, noise=noise, with_mesh=with_mesh)
+    m = make_dataset(out, n_train, n_val, n_test, seed=seed, workers=workers, cfg=cfg)
+    r = m["last_run"]
+    click.echo(f"{out}: {sum(len(v) for v in m['splits'].values())} cases; generated {r['cases_generated']} in {r['seconds']} s")
+
+
+@bench.command("show")
+@click.argument("case", nargs=-1, required=True, type=click.Path(exists=True, file_okay=False))
+@click.option("--out", required=True, type=click.Path(dir_okay=False), help="PNG to write")
+@click.option("--dpi", default=80, show_default=True, type=click.IntRange(20, 400))
+def show_cmd(case, out, dpi):
+    """Gallery of one or more cases: RGB with mask, depth, top-down plan, furniture views."""
+    from ..bench.generator.gallery import gallery
+
+    gallery(case, out, dpi=dpi)
+    click.echo(f"wrote {out}")
+
+
+@bench.command("compare")
+@click.option("--data", type=click.Path(path_type=Path), required=True, help="Benchmark folder (from `gopi-geo bench make`).")
+@click.option("--split", default="test", show_default=True, help="Split to run.")
+@click.option("--methods", default="gt,trivial", show_default=True,
+              help="Comma-separated method names ('gt' = the reference poses; see gopi_geo.methods) or module:function.")
+@click.option("--out", type=click.Path(path_type=Path), required=True, help="Report folder, e.g. reports/NAME/.")
+@click.option("--workers", default=2, show_default=True, help="Parallel worker processes (0 = in this process).")
+@click.option("--timeout", "timeout_s", default=120.0, show_default=True, help="Per-case limit on the method call, seconds.")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(0), help="Seed passed to every method call.")
+@click.option("--k", default=None, type=click.IntRange(1), help="Alternatives per placement (default: each method's).")
+@click.option("--weights", type=click.Path(dir_okay=False), envvar="GOPI_GEO_WEIGHTS",
+              help="Trained ranker weights for the learned methods (env GOPI_GEO_WEIGHTS; default: the shipped ones).")
+@click.option("--limit", default=None, type=int, help="Only the first N cases of the split.")
+@click.option("--no-plots", is_flag=True, help="Skip the PNG curves.")
+def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights, limit, no_plots):
+    """Run METHODS on every case of SPLIT under DATA; write placements/, results.json, table.md, plots."""
+    from ..bench.compare import CompareConfig, compare
+
+    names = [m.strip() for m in methods.split(",") if m.strip()]
+    res = compare(data, split, names, out, CompareConfig(workers=workers, timeout_s=timeout_s, seed=seed, k=k, weights=weights,
+                                                           limit=limit),
+                  plots=not no_plots)
+    for m, s in res["summary"].items():
+        r = s["rates"]["medium"]
+        click.echo(f"{m:>12}: Overall {r['overall']:.1f}  Supp {r['support']:.1f}  Coll {r['collision']:.1f}  "
+                   f"Frus {r['frustum']:.1f}  Trans {r['trans']:.1f}  Yaw {r['yaw']:.1f}  "
+                   f"({s['error']} errors, {s['timeout']} timeouts of {s['n']})")
+    click.echo(f"wrote {Path(out) / 'table.md'}")
+
+
+@bench.command("merge")
+@click.argument("reports", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True))
+@click.option("--out", type=click.Path(path_type=Path), required=True, help="Report folder to write.")
+@click.option("--no-plots", is_flag=True, help="Skip the PNG curves.")
+@click.option("--methods", default="", help="Comma-separated methods to keep (default: all of them).")
+def merge_cmd(reports, out, no_plots, methods):
+    """Merge REPORTS (compare runs of other methods on the same split) into one table and plots."""
+    from ..bench.compare import merge
+
+    keep = tuple(m.strip() for m in methods.split(",") if m.strip()) or None
+    res = merge(reports, out, plots=not no_plots, methods=keep)
+    click.echo(f"merged {', '.join(res['methods'])} -> {Path(out) / 'table.md'}")

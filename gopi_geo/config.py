@@ -1,0 +1,202 @@
+"""Every tolerance and default of gopi-geo, in one place (the model is trimesh's ``tol``).
+
+One frozen dataclass per pipeline stage; each field says its unit and why it has its value.
+Functions take the stage's configuration as an argument whose default is the dataclass built
+here, so a default exists exactly once. ``PlacerConfig`` composes the stages' configurations:
+``PlacerConfig(candidates=CandidateConfig(n_checked=64))`` changes one thing and nothing else.
+
+Lengths are metres, angles radians unless a name ends in ``_deg``, image sizes pixels.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+# ----------------------------------------------------------------------------- scene analysis
+@dataclass(frozen=True)
+class SupportConfig:
+    """Floor and ceiling from the point heights (``geometry.planes.fit_support_planes``)."""
+
+    threshold: float = 0.03  # m, plane inlier distance: about 3 sigma of Kinect-class noise at 2-3 m
+    min_inliers: int = 100  # points a plane needs at least (in the analysed subset of ~6,000)
+    min_inlier_frac: float = 0.01  # ... and this share of the points below / above the camera
+    camera_band: float = 0.1  # m, points this close to the camera height are neither floor nor ceiling
+    bin_size: float = 0.01  # m, spacing of the height hypotheses of the 1-D consensus
+    prominence: float = 2.0  # a plane has this many times the inliers 3 thresholds above and below it
+    lowest_percentile: float = 1.0  # % of the heights below the camera taken as floor when no plane is found
+    highest_percentile: float = 99.0  # % of the heights above the camera taken as ceiling when no plane is found
+    min_points_fallback: int = 10  # points needed for the percentile fallbacks
+    default_camera_height: float = 1.4  # m, floor below the camera when nothing below is seen (handheld height)
+    default_room_height: float = 2.6  # m, ceiling above the floor when none is seen (a typical room)
+    min_room_height: float = 2.0  # m, a ceiling lower than this above the floor is furniture, not a ceiling
+    min_ceiling_clearance: float = 0.3  # m, the default ceiling is at least this far above the camera
+
+
+@dataclass(frozen=True)
+class WallConfig:
+    """Walls by sequential vertical RANSAC and the room yaw (``geometry.walls``)."""
+
+    threshold: float = 0.03  # m, wall inlier distance (same noise model as the floor)
+    min_inliers: int = 100  # points a wall needs at least
+    min_inlier_frac: float = 0.02  # ... and this share of the non-floor, non-ceiling points
+    max_rounds: int = 8  # RANSAC rounds: more walls than this are never seen in one frame
+    max_behind_frac: float = 0.02  # share of all points allowed behind a wall (a cabinet face has the wall behind)
+    min_span: float = 0.8  # m, vertical extent a wall's inliers must reach (furniture faces are lower)
+    max_tilt_deg: float = 10.0  # degrees a wall may lean off vertical (gravity is known to about 2 degrees)
+    n_hyp: int = 128  # RANSAC hypotheses per round
+    n_score: int = 2000  # points each hypothesis is scored on
+    shell: float = 2.0  # thresholds around a found wall removed before the next round (its noisy fringe)
+    parallel_deg: float = 5.0  # degrees: a plane this parallel to a kept wall ...
+    parallel_dist: float = 0.15  # m ... and this close to it is that wall's fringe, not a new wall
+    extent_margin: float = 0.3  # m, a wall acts this far beyond the ends of its observed inliers
+    agree_deg: float = 3.0  # degrees, room-yaw hypotheses agreeing within this (modulo 90) vote together
+    max_normal_z: float = 0.3  # |n_z| of a point normal counted in the room-axis vote (near-vertical surfaces)
+    yaw_bins: int = 180  # bins of the room-axis histogram over 90 degrees (0.5 degree each)
+
+
+@dataclass(frozen=True)
+class FrustumConfig:
+    """The insertion frustum's near and far depth from the depth around M (``geometry.frustum``)."""
+
+    ring_px: int = 8  # px, ring around M's rectangle whose depth bounds the frustum (also >= 10% of M's side)
+    ring_frac: float = 0.1  # share of M's larger side used as ring width when that is wider than ring_px
+    margin: float = 0.3  # m added beyond the ring's 5th / 95th depth percentiles (furniture sticks out)
+    near_min: float = 0.2  # m, nothing is placed nearer to the camera than this
+    min_length: float = 1.0  # m, the frustum is at least this deep
+    default_length: float = 5.0  # m, depth range searched when the ring has no valid depth
+    min_ring_pixels: int = 10  # valid ring pixels needed to trust the ring's percentiles
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """``geometry.scene.analyze_scene``: points, structure, occupancy, BEV map, frustum."""
+
+    voxel_size: float | None = 0.02  # m, grid of the kept scene points P_s (None: every pixel); 2 cm is
+    # below the checks' 3 cm tolerances and keeps P_s small
+    pixel_stride: int | None = None  # analyse every k-th pixel; None: about target_columns columns
+    target_columns: int = 320  # columns analysed whatever the resolution (stride 2 at 640, 6 at 1920)
+    n_analysis: int = 6000  # random valid pixels for the plane / wall / axis fits (enough for 1 degree)
+    normal_step: int = 3  # px, finite-difference step of the pixel normals
+    structure_tol: float = 0.05  # m, a point this close to floor, ceiling or a wall (or beyond) is structure
+    collision_res: float = 0.03  # m, obstacle voxel edge (keep <= FurnitureConfig.contact_tol)
+    bev_cell: float = 0.05  # m, cell of the bird's-eye map
+    bev_margin: float = 0.5  # m, the bird's-eye map extends this far beyond the points
+    build_fcl: bool = True  # build the FCL OcTree of the obstacles (the exact collision test)
+    support: SupportConfig = field(default_factory=SupportConfig)
+    walls: WallConfig = field(default_factory=WallConfig)
+    frustum: FrustumConfig = field(default_factory=FrustumConfig)
+
+
+# ----------------------------------------------------------------------------- furniture and checks
+@dataclass(frozen=True)
+class FurnitureConfig:
+    """``geometry.collision.prepare_furniture``: the furniture's collision data."""
+
+    contact_tol: float = 0.03  # m, the furniture is shrunk by this per face: touching is not colliding
+    sample_spacing: float = 0.05  # m, grid of the furniture sample points used by every check
+    footprint_n: int = 7  # footprint samples per side for the wall check (7 x 7)
+    use_mesh: bool = True  # the BVH is the mesh when there is one (else the convex hull of the points)
+
+
+@dataclass(frozen=True)
+class CheckConfig:
+    """The feasibility checks (``geometry.checks``)."""
+
+    support_tol: float = 0.03  # m, |bottom - floor| (or |top - ceiling|) allowed for support
+    wall_tol: float = 0.05  # m, penetration behind a wall allowed at wall_percentile of the footprint
+    wall_percentile: float = 95.0  # % of the footprint samples that must respect wall_tol (noise at the edge)
+    free_margin: float = 0.05  # m, a point this far behind the observed depth is hidden (depth noise)
+    max_hidden: float = 0.5  # share of points allowed behind observed depth (legitimate occlusion)
+    max_behind_structure: float = 0.02  # share allowed behind a wall / floor / ceiling pixel (impossible space)
+    zbuffer_eps: float = 0.03  # m, a point is visible where the scene is not nearer by more than this
+    max_overflow: float = 0.1  # the paper's frustum criterion r = |R \ M| / |R| <= 0.1
+    coverage_cell: int = 8  # px, block size of the mask-coverage measure (sparse points leave holes)
+
+
+# ----------------------------------------------------------------------------- placer stages
+@dataclass(frozen=True)
+class CandidateConfig:
+    """``placer.candidates``: coarse grid, projection fit, refinement, the checked subset."""
+
+    coarse_spacing: float = 0.12  # m, translation grid over the frustum's support region
+    max_translations: int = 300  # coarse translations at most (the spacing grows beyond)
+    min_translations_per_slab: int = 16  # ... but at least this many per ceiling-height slab
+    n_between_yaws: int = 1  # directions between neighbouring room axes (1: the diagonals)
+    n_fit_points: int = 160  # furniture points projected for the fit to M (hull vertices first)
+    n_refine: int = 2  # best coarse poses refined per coarse yaw direction
+    seed_min_dist_factor: float = 1.5  # refined seeds are this many coarse_spacing apart ...
+    seed_min_yaw_deg: float = 20.0  # ... or this many degrees
+    refine_rounds: int = 2  # local-grid rounds, the step halving each round
+    refine_step: float = 0.04  # m, first local-grid step
+    refine_n: int = 2  # local grid of (2n + 1)^2 translations
+    refine_yaw_step: float = float(np.radians(4.0))  # rad, local yaw step
+    refine_n_yaw: int = 1  # 2n + 1 local yaws
+    seat_bearing_yaws: bool = True  # seats also try the yaw facing the nearest furniture seen
+    axis_snap: float = float(np.radians(5.0))  # rad, yaws this close to a room axis are set onto it (0: off)
+    n_checked: int = 96  # candidates given the full checks (an equal share per coarse yaw direction)
+    dedupe_cell: float = 0.02  # m, one checked candidate per cell ...
+    dedupe_yaw_deg: float = 2.0  # ... and per this many degrees of yaw
+    mask_padding: float = 0.05  # share of the object's extent users leave around it when drawing M
+    mask_padding_px: float = 1.0  # px added to that margin per side
+    min_ceiling_height: float = 2.2  # m above the floor: lowest ceiling tried when it is not seen
+    max_ceiling_height: float = 3.6  # m above the floor: highest one tried
+    ceiling_step: float = 0.1  # m between ceiling heights tried
+    ceiling_camera_clearance: float = 0.2  # m, an unseen ceiling is at least this far above the camera
+    fit_chunk: int = 1024  # poses projected per batch (bounds the (chunk, points) arrays)
+
+
+@dataclass(frozen=True)
+class HeuristicWeights:
+    """Weights of the ``geo`` ranking score (``placer.ranking.heuristic_score``), chosen on val."""
+
+    fit: float = 3.0  # IoU of the visible rectangle with M
+    feasible: float = 1.5  # bonus when every check passes
+    per_failed_check: float = 0.5  # malus per failed check
+    back_to_wall: float = 0.6  # wall-backed categories: exp(-back gap / back_to_wall_scale)
+    back_to_wall_scale: float = 0.15  # m, decay of the back-to-wall term
+    faces_camera: float = 0.25  # front turned toward the camera (furniture is seen from the front)
+    axis: float = 1.0  # cos(4 (yaw - room yaw)): on a room axis
+    ahead_free: float = 0.2  # share of free floor in front (non-seats)
+    faces_furniture: float = 0.5  # seats: share of blocked floor in front
+    furniture_front_back: float = 1.0  # seats: furniture ahead minus furniture behind
+
+
+@dataclass(frozen=True)
+class RankConfig:
+    """``placer.ranking``: the result and its distinct alternatives."""
+
+    k: int = 5  # alternatives returned besides the best pose
+    alt_min_dist: float = 0.3  # m, alternatives differ by this much in xy (the TransAcc threshold) ...
+    alt_min_yaw: float = float(np.radians(30.0))  # rad, ... or by this much in yaw
+    weights: HeuristicWeights = field(default_factory=HeuristicWeights)
+
+
+@dataclass(frozen=True)
+class DescriptorConfig:
+    """``placer.descriptors``: what the ranking sees of each candidate."""
+
+    max_wall_dist: float = 5.0  # m, wall distance reported where no wall is hit
+    min_wall_dist: float = -1.0  # m, penetrations deeper than this are clipped
+    ahead: tuple = (0.3, 0.6, 1.0, 1.5)  # m, BEV samples along the front for the free-space profile
+    furniture_reach: tuple = (0.3, 0.45, 0.6, 0.8, 1.0)  # m, samples ahead / behind for furniture
+    bearing_k: int = 8  # nearest furniture cells averaged for a seat's bearing
+    bearing_max_dist: float = 1.2  # m, furniture farther than this is not the seat's table
+    bearing_min_dist: float = 0.15  # m, cells nearer than this are the seat's own footprint
+
+
+@dataclass(frozen=True)
+class PlacerConfig:
+    """The whole placer: one configuration per stage."""
+
+    scene: SceneConfig = field(default_factory=SceneConfig)
+    furniture: FurnitureConfig = field(default_factory=FurnitureConfig)
+    candidates: CandidateConfig = field(default_factory=CandidateConfig)
+    checks: CheckConfig = field(default_factory=CheckConfig)
+    descriptors: DescriptorConfig = field(default_factory=DescriptorConfig)
+    ranking: RankConfig = field(default_factory=RankConfig)
+
+
+__all__ = ["SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+           "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

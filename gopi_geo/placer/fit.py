@@ -1,0 +1,78 @@
+"""How well a posed furniture's z-buffered projection fits M: the candidates' first score.
+
+The object's visible rectangle is expected a little inside M's rectangle (users leave a margin
+when they draw M); each pose is scored by the IoU of its visible rectangle with that expectation.
+World z up, metres, radians; rectangles are (u0, v0, u1, v1) inclusive pixel indices.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..camera import Camera
+from ..geometry.collision import FurnitureGeometry
+from ..geometry.projection import rect_area, visible_rect, zbuffer_visibility
+from ..geometry.scene import SceneGeometry
+from ..transforms import pose_points
+
+
+def rect_iou(rect: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """IoU (N,) of inclusive pixel rectangles (N, 4) with one rectangle ref (4,)."""
+    r = np.asarray(rect, np.int64)
+    iu0, iv0 = np.maximum(r[:, 0], ref[0]), np.maximum(r[:, 1], ref[1])
+    iu1, iv1 = np.minimum(r[:, 2], ref[2]), np.minimum(r[:, 3], ref[3])
+    inter = np.maximum(iu1 - iu0 + 1, 0) * np.maximum(iv1 - iv0 + 1, 0)
+    union = rect_area(r) + rect_area(np.asarray(ref)[None])[0] - inter
+    return np.where(union > 0, inter / np.maximum(union, 1), 0.0)
+
+
+def fit_points(furn: FurnitureGeometry, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(<= n, 3) furniture points for projection fitting: the convex-hull vertices (they decide the
+    unoccluded rectangle) plus random others (for partly occluded views)."""
+    P = np.asarray(furn.points)
+    if len(P) <= n:
+        return P
+    try:
+        from scipy.spatial import ConvexHull
+
+        hv = ConvexHull(P).vertices
+    except Exception:  # flat furniture: no hull
+        hv = np.zeros(0, np.int64)
+    hv = hv[:n]
+    rest = np.setdiff1d(np.arange(len(P)), hv)
+    extra = rng.choice(rest, min(n - len(hv), len(rest)), replace=False)
+    return P[np.concatenate([hv, np.sort(extra)])]
+
+
+def expected_object_rect(mask_rect, padding: float, padding_px: float, camera: Camera) -> np.ndarray:
+    """Where the object's visible rectangle is expected inside M's rectangle (u0, v0, u1, v1) (4,)
+    int64: users draw M with a slight margin, so each side is moved in by ``padding`` times the
+    object's extent plus ``padding_px`` pixels; sides on the image border stay (an open mask is cut
+    by the border)."""
+    u0, v0, u1, v1 = (float(x) for x in mask_rect)
+    W, H = camera.width, camera.height
+    du = ((u1 - u0) - 2 * padding_px) * padding / (1 + 2 * padding) + padding_px
+    dv = ((v1 - v0) - 2 * padding_px) * padding / (1 + 2 * padding) + padding_px
+    r = np.array([u0 + (du if u0 > 0 else 0), v0 + (dv if v0 > 0 else 0),
+                  u1 - (du if u1 < W - 1 else 0), v1 - (dv if v1 < H - 1 else 0)])
+    return np.round(r).astype(np.int64)
+
+
+def support_heights(geom: SceneGeometry, furn: FurnitureGeometry, xy: np.ndarray) -> np.ndarray:
+    """Object-origin z (N,) at world xy (N, 2) so that the bottom rests on the floor (or the top
+    touches the ceiling for ceiling objects)."""
+    if furn.support == "ceiling":
+        return geom.support.ceiling_z(xy) - furn.bounds[1, 2]
+    return geom.support.floor_z(xy) - furn.bounds[0, 2]
+
+
+def projection_fit(geom: SceneGeometry, pts: np.ndarray, t: np.ndarray, yaw: np.ndarray, expected: np.ndarray,
+                   eps: float, chunk: int) -> np.ndarray:
+    """IoU (N,) of each pose's visible rectangle (furniture points ``pts`` (P, 3) at t (N, 3), yaw (N,),
+    z-buffered against the scene depth within ``eps`` metres) with the ``expected`` rectangle (4,);
+    ``chunk`` poses at a time."""
+    ious = []
+    for a in range(0, len(t), chunk):
+        W = pose_points(pts, t[a:a + chunk], yaw[a:a + chunk])
+        vis, pix, _, _ = zbuffer_visibility(geom.camera, W, geom.depth, geom.mask, eps)
+        ious.append(rect_iou(visible_rect(pix, vis, geom.camera.width), expected))
+    return np.concatenate(ious)
