@@ -20,8 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from gopi_geo.categories import symmetry_order, yaw_error  # noqa: F401  (the metrics' yaw error, re-exported)
 from gopi_geo.errors import GopiInputError
-from gopi_geo.types import FurniturePrior, Placement, Pose, SceneObservation, rot_z, wrap_angle
+from gopi_geo.types import FurniturePrior, Placement, Pose, SceneObservation, rot_z
 
 
 # ----------------------------------------------------------------------------- configuration
@@ -72,20 +73,6 @@ class MetricConfig:
     max_points: int = 40_000
 
 
-# symmetry order of each category for the symmetry-aware yaw error: 0 = full rotational symmetry (no
-# yaw error at all), 2 = 180 deg, 1 (default) = none. Names are the generator's
-# (gopi_geo.bench.generator.furniture_models.CATEGORIES) plus common aliases.
-SYMMETRY = {
-    "round_table": 0, "ceiling_lamp": 0, "pendant_lamp": 0, "floor_lamp": 0,
-    "dining_table": 2, "coffee_table": 2, "table": 2, "rectangular_table": 2,
-}
-
-
-def symmetry_order(category: str) -> int:
-    """0 (full rotational symmetry), 2 (180 deg) or 1 (none) for a category name."""
-    return SYMMETRY.get(category, 1)
-
-
 def orientation_kind(category: str, free_orientation: bool | None) -> str:
     """How determinable a target's reference yaw is, for the yaw breakdown: "symmetric" (no yaw,
     e.g. a round table), "symmetric_180" (a rectangular table), "free" (the generator gave it a
@@ -99,18 +86,6 @@ def orientation_kind(category: str, free_orientation: bool | None) -> str:
     if free_orientation is None:
         return "unspecified"
     return "free" if free_orientation else "fixed"
-
-
-def yaw_error(yaw, yaw_ref, order: int = 1):
-    """Absolute yaw error in radians, [0, pi], modulo the symmetry ``order`` (0 = rotationally symmetric
-    -> 0; 2 -> error modulo pi, in [0, pi/2]). Accepts floats or arrays."""
-    d = np.asarray(wrap_angle(np.asarray(yaw, float) - np.asarray(yaw_ref, float)), float)
-    if order == 0:
-        out = np.zeros_like(d)
-    else:
-        p = 2.0 * np.pi / order
-        out = np.abs((d + p / 2.0) % p - p / 2.0)
-    return float(out) if np.ndim(out) == 0 else out
 
 
 # ----------------------------------------------------------------------------- helpers

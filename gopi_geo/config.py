@@ -111,7 +111,7 @@ class CheckConfig:
     max_hidden: float = 0.5  # share of points allowed behind observed depth (legitimate occlusion)
     max_behind_structure: float = 0.02  # share allowed behind a wall / floor / ceiling pixel (impossible space)
     zbuffer_eps: float = 0.03  # m, a point is visible where the scene is not nearer by more than this
-    max_overflow: float = 0.1  # the paper's frustum criterion r = |R \ M| / |R| <= 0.1
+    max_overflow: float = 0.1  # the paper's frustum ratio r = |R \ M| / |R|; 0.1 is ours (the medium metric preset)
     coverage_cell: int = 8  # px, block size of the mask-coverage measure (sparse points leave holes)
 
 

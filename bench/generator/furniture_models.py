@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gopi_geo.categories import rule
+
 from .mesh import MAT_FABRIC, MAT_GLASS, MAT_PLAIN, Mesh, box, box_minmax, concat, cylinder
 
 WOODS = np.array([[150, 111, 72], [110, 76, 48], [190, 150, 105], [80, 58, 40], [205, 180, 140], [60, 45, 35]])
@@ -296,7 +298,7 @@ BUILDERS = {
     "ceiling_lamp": ceiling_lamp, "floor_lamp": floor_lamp,
 }
 CATEGORIES = tuple(BUILDERS)
-SUPPORT = {c: ("ceiling" if c == "ceiling_lamp" else "floor") for c in CATEGORIES}
+SUPPORT = {c: rule(c).support for c in CATEGORIES}  # from the core's category table
 
 
 def build(category: str, rng: np.random.Generator) -> Mesh:

@@ -86,7 +86,7 @@ def check_frustum(geom: SceneGeometry, furn: FurnitureGeometry, t, yaw, config: 
                   ) -> FrustumCheck:
     """Project the posed furniture points with the scene camera, z-buffer against the masked scene
     depth (``zbuffer_eps``), and compare the visible part's bounding rectangle with M: passes when
-    something is visible and r <= ``max_overflow`` (the paper's 0.1)."""
+    something is visible and r <= ``max_overflow`` (0.1)."""
     T, Y = check_poses(t, yaw)
     mo, eps, cell = config.max_overflow, config.zbuffer_eps, config.coverage_cell
     cam = geom.camera

@@ -157,7 +157,10 @@ def test_open_flag_matches_mask_and_both_occur(samples):
 
 
 def test_furniture_builders_cover_categories():
-    assert len(fm.CATEGORIES) >= 14
+    from gopi_geo.categories import CATEGORIES, rule
+
+    assert set(fm.CATEGORIES) == set(CATEGORIES)  # the generator builds exactly the core's categories
+    assert fm.SUPPORT == {c: rule(c).support for c in CATEGORIES}
     for i, c in enumerate(fm.CATEGORIES):
         a, b = fm.build(c, np.random.default_rng(i)), fm.build(c, np.random.default_rng(i + 100))
         assert a.n_faces > 12 and not np.allclose(a.bounds, b.bounds)  # per-instance variation

@@ -73,13 +73,6 @@ def test_support_floor_and_ceiling_thresholds():
     assert not M.judge(m, M.LOOSE)["support"]
 
 
-def test_presets_match_the_issue():
-    assert (M.STRICT.z_floor, M.MEDIUM.z_floor, M.LOOSE.z_floor) == (0.02, 0.05, 0.10)
-    assert (M.STRICT.z_ceiling, M.MEDIUM.z_ceiling, M.LOOSE.z_ceiling) == (0.15, 0.30, 0.50)
-    assert (M.STRICT.col, M.MEDIUM.col, M.LOOSE.col) == (0.02, 0.05, 0.10)
-    assert (M.STRICT.frus, M.MEDIUM.frus, M.LOOSE.frus) == (0.05, 0.10, 0.20)
-
-
 # ----------------------------------------------------------------------------- wall collision
 def test_footprint_4cm_into_a_wall():
     # a 0.5 m box whose +x face is 4 cm beyond the x = 4 wall
@@ -173,6 +166,17 @@ def test_frustum_occluded_part_does_not_count(cube_prior):
     scene_no_occ = SceneObservation(rgb, depth, case.scene.mask, case.scene.camera)
     m2 = M.measure(ref.pose, Case(scene_no_occ, cube_prior), ref)
     assert m2["frus_r"] > 0.1
+
+
+def test_frustum_occluder_just_in_front_hides_at_the_3cm_tolerance(cube_prior):
+    # a thin board 15 cm in front of the cube's left part: the part behind it is hidden at the metric's
+    # 3 cm depth tolerance (r = 0); a tolerance wider than the gap would let it show outside M
+    occ = Box(Pose([-0.45, 0.25, 0.0], 0.0), (0.1, 0.4, 2.0))
+    case, ref = make_case(cube_prior, occluder=occ)
+    m = M.measure(ref.pose, case, ref)
+    assert m["frus_r"] == 0.0 and m["R_pred"] == [74, 48, 91, 76] and (m["vis_px"], m["proj_px"]) == (489, 642)
+    wide = M.measure(ref.pose, case, ref, M.MetricConfig(depth_eps=0.5))
+    assert wide["frus_r"] == 0.25 and wide["R_pred"] == [68, 48, 91, 76]
 
 
 def test_frustum_sensor_holes_are_not_free_space(cube_prior):

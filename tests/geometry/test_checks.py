@@ -65,3 +65,17 @@ def test_scene_analysis_is_deterministic(geom, scene):
     np.testing.assert_array_equal(g2.points, geom.points)
     np.testing.assert_array_equal(g2.support.floor, geom.support.floor)
     assert g2.room_yaw == geom.room_yaw and g2.grid.n_occupied == geom.grid.n_occupied
+
+
+def test_frustum_overflow_limit_r_at_most_0_1(geom, scene, box_room):
+    # a 0.25 m box on the floor seen just right of M's right edge (u1 = 99): its visible rectangle,
+    # 14 columns wide, sticks out by 1 column (r = 1/14, passes) or by 5 (r = 5/14, fails)
+    small = prepare_furniture(furniture.from_mesh(box_mesh((0.25, 0.25, 0.25)), "box", "floor", voxel_size=0.02))
+    u0, v0, u1, v1 = scene.mask_rect
+    c = scene.camera.center
+    rays = scene.camera.rays(np.array([[u1 - 6.0, (v0 + v1) / 2 + 8], [u1 - 2.0, (v0 + v1) / 2 + 8]]))
+    t = c + rays * ((box_room.floor_z - c[2]) / rays[:, 2])[:, None]
+    r = check_frustum(geom, small, t, np.zeros(2))
+    assert r.rect[:, 2].tolist() == [u1 + 1, u1 + 5] and (r.rect[:, 2] - r.rect[:, 0] + 1).tolist() == [14, 14]
+    np.testing.assert_allclose(r.value, [1 / 14, 5 / 14])
+    assert r.passed.tolist() == [True, False]

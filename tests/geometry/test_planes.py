@@ -105,3 +105,37 @@ def test_floor_of_a_tilt_free_fit_far_from_origin():
     assert sp.floor_source == "ransac"
     np.testing.assert_allclose(sp.floor[:3], [0, 0, 1])
     assert float(sp.floor_z(np.array([-40.0, 24.0]))) == pytest.approx(-1.629, abs=0.003)
+
+
+def _slab(rng, n, z, x, y, noise=0.004):
+    """n points of a horizontal rectangle x = (x0, x1), y = (y0, y1) at height z, with height noise."""
+    return np.c_[rng.uniform(*x, n), rng.uniform(*y, n), z + rng.normal(0, noise, n)]
+
+
+def test_floor_is_the_lowest_plane_not_a_bed_or_table_top():
+    # a bed top (0.55 m) and a table top (0.75 m) below a 1.5 m camera, each much larger than the
+    # sliver of floor (z = 0) left visible around M: the floor is the lowest plane, never a top
+    rng = np.random.default_rng(3)
+    P = np.concatenate([_slab(rng, 300, 0.0, (2.5, 3.0), (-1, 1)), _slab(rng, 3000, 0.55, (1.0, 3.0), (-2, -0.4)),
+                        _slab(rng, 1500, 0.75, (1.0, 2.2), (0.4, 1.6)), _slab(rng, 2000, 2.7, (0, 4), (-2, 2))])
+    sp = fit_support_planes(P, np.array([0.0, 0.0, 1.5]))
+    assert sp.floor_source == "ransac"
+    assert float(sp.floor_z(np.zeros(2))) == pytest.approx(0.0, abs=0.002)
+    assert float(sp.ceiling_z(np.zeros(2))) == pytest.approx(2.7, abs=0.002)
+
+
+def test_furniture_tops_in_a_rendered_room_are_not_the_floor():
+    from gopi_geo.bench.boxroom import Box
+    from gopi_geo.types import Pose
+
+    # a bed and a table fill most of the view below the camera; M hides the floor between them
+    bed, table = Box(Pose([0.8, -1.0, 0.0], 0.0), (2.0, 1.6, 0.55)), Box(Pose([0.9, 1.1, 0.0], 0.0), (1.2, 0.8, 0.75))
+    room = BoxRoom(size=(6.0, 5.0, 2.7), yaw=0.3, offset=(1.2, -0.7), floor_z=0.35, boxes=(bed, table))
+    w = room.world_from_room
+    cam = look_at(w.transform([-1.8, 0.0, 1.5]), w.transform([1.5, 0.0, 0.3]), 160, 120, 80)
+    depth, _, rgb = room.render(cam)
+    mask = np.zeros(depth.shape, bool)
+    mask[60:, 40:120] = True
+    g = analyze_scene(SceneObservation(rgb, depth, mask, cam))
+    assert g.support.floor_source == "ransac"
+    assert float(g.support.floor_z(np.zeros(2))) == pytest.approx(room.floor_z, abs=0.005)

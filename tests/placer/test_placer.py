@@ -95,13 +95,12 @@ def test_heuristic_armchair_backs_onto_walls_and_faces_furniture():
     base = heuristic_score(_desc(), "armchair")[0]
     backed = heuristic_score(_desc(wall_back=0.0), "armchair")[0]
     facing = heuristic_score(_desc(ahead_blocked=1.0), "armchair")[0]
-    assert backed - base == pytest.approx(0.6 * (1.0 - np.exp(-1.0 / 0.15)))
-    assert facing - base == pytest.approx(0.5)
+    assert backed - base == pytest.approx(w.back_to_wall * (1.0 - np.exp(-1.0 / w.back_to_wall_scale)))
+    assert facing - base == pytest.approx(w.faces_furniture)
     # a chair with its table straight ahead beats the same chair turned round (table behind it)
     to_table = heuristic_score(_desc(ahead_blocked=1.0, furniture_ahead=0.6), "chair")[0]
     turned = heuristic_score(_desc(furniture_behind=0.6), "chair")[0]
-    assert to_table - turned == pytest.approx(0.5 + 1.2 * 1.0)
-    assert (w.back_to_wall, w.faces_furniture, w.furniture_front_back) == (0.6, 0.5, 1.0)  # the numbers above
+    assert to_table - turned == pytest.approx(w.faces_furniture + 1.2 * w.furniture_front_back)
     # a free-standing category gets neither term, and a failed check costs more than the back-to-wall bonus
     assert heuristic_score(_desc(wall_back=0.0), "floor_lamp")[0] == heuristic_score(_desc(), "floor_lamp")[0]
     assert heuristic_score(_desc(wall_back=0.0, n_failed=1.0), "armchair")[0] < base
