@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry.voxel import voxel_downsample
+from .voxel import voxel_downsample
 from .types import FurniturePrior, Pose, SceneObservation
 
 

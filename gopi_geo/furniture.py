@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from .errors import GopiInputError
-from .geometry.voxel import voxel_downsample
+from .voxel import voxel_downsample
 from .types import FurniturePrior, FurnitureView
 
 

@@ -167,7 +167,7 @@ def _points_in_frame(cs, P: np.ndarray, k: int, radius: float, pool: int = 0) ->
 def local_context(cs, config: FeatureConfig = FeatureConfig()) -> np.ndarray:
     """(N, K, 4) float32 local scene points around each candidate, in the candidate's frame; (N, K +
     wide_k, 5) with the wide room context appended (module docstring)."""
-    from gopi_geo.geometry.voxel import voxel_downsample
+    from gopi_geo.voxel import voxel_downsample
 
     n = len(cs.t)
     out = np.zeros((n, config.n_points, config.channels), np.float32)

@@ -3,7 +3,7 @@ import pytest
 
 from gopi_geo import furniture
 from gopi_geo.errors import GopiInputError
-from gopi_geo.geometry.voxel import voxel_downsample
+from gopi_geo.voxel import voxel_downsample
 
 
 def test_fused_views_lie_on_the_cube_surface(box_views):

@@ -41,7 +41,7 @@ from ..transforms import rotate_xy
 from ..types import FurniturePrior
 from .octree import KEY_OFFSET, fcl_octree
 from .projection import project_posed
-from .voxel import voxel_downsample
+from ..voxel import voxel_downsample
 
 
 SAT_FACTOR = 2  # the summed-volume table works on 2x2x2 voxel blocks (8x less to build)

@@ -21,7 +21,7 @@ from .frustum import Frustum, insertion_frustum
 from .planes import SupportPlanes, fit_support_planes, plane_distance
 from .pointcloud import backproject_valid, pixel_normals
 from .projection import summed_area
-from .voxel import voxel_downsample
+from ..voxel import voxel_downsample
 from .walls import Wall, detect_walls, room_yaw
 
 

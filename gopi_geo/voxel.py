@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import GopiInputError
+from .errors import GopiInputError
 
 
 def voxel_keys(points: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:
