@@ -21,7 +21,6 @@ import numpy as np
 
 def _drop(data, group: str, features):
     from gopi_geo.scorer.features import DESCRIPTOR_GROUPS, feature_names
-    from gopi_geo.scorer.train import CandidateData
 
     names = feature_names()
     X, P = data.X.copy(), data.P

@@ -14,6 +14,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+# ----------------------------------------------------------------------------- loading
+FUSION_VOXEL = 0.01  # m, grid of the furniture prior's fused points (the paper's 1 cm)
+EXPORT_VOXEL = 0.02  # m, grid of the scene points written to a GLB (as the placer keeps them)
+
+
 # ----------------------------------------------------------------------------- scene analysis
 @dataclass(frozen=True)
 class SupportConfig:
@@ -79,6 +84,7 @@ class SceneConfig:
     target_columns: int = 320  # columns analysed whatever the resolution (stride 2 at 640, 6 at 1920)
     n_analysis: int = 6000  # random valid pixels for the plane / wall / axis fits (enough for 1 degree)
     normal_step: int = 3  # px, finite-difference step of the pixel normals
+    normal_max_jump: float = 0.1  # relative depth jump across the step above which it is a depth edge: no normal
     structure_tol: float = 0.05  # m, a point this close to floor, ceiling or a wall (or beyond) is structure
     collision_res: float = 0.03  # m, obstacle voxel edge (keep <= FurnitureConfig.contact_tol)
     bev_cell: float = 0.05  # m, cell of the bird's-eye map
@@ -198,5 +204,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

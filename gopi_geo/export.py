@@ -5,11 +5,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import EXPORT_VOXEL
 from .voxel import voxel_downsample
 from .types import FurniturePrior, Pose, SceneObservation
 
 
-def placement_scene(scene: SceneObservation, furniture: FurniturePrior, pose: Pose, voxel_size: float = 0.02):
+def placement_scene(scene: SceneObservation, furniture: FurniturePrior, pose: Pose, voxel_size: float = EXPORT_VOXEL):
     """A trimesh.Scene in world coordinates: the observed points outside M (voxel-averaged, with their
     colours) and the furniture at ``pose`` (its mesh when it has one, else its coloured points)."""
     import trimesh
@@ -35,7 +36,7 @@ def placement_scene(scene: SceneObservation, furniture: FurniturePrior, pose: Po
 _Z_UP_TO_Y_UP = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]])
 
 
-def export_glb(scene: SceneObservation, furniture: FurniturePrior, pose: Pose, path, voxel_size: float = 0.02,
+def export_glb(scene: SceneObservation, furniture: FurniturePrior, pose: Pose, path, voxel_size: float = EXPORT_VOXEL,
                y_up: bool = True) -> Path:
     """Write ``placement_scene`` as a binary glTF (.glb) file; returns the path. ``y_up`` turns the
     z-up world into glTF's y-up convention so viewers show the floor as the floor."""

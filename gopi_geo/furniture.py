@@ -6,12 +6,13 @@ from typing import Sequence
 
 import numpy as np
 
+from .config import FUSION_VOXEL
 from .errors import GopiInputError
 from .voxel import voxel_downsample
 from .types import FurniturePrior, FurnitureView
 
 
-def fuse_views(views: Sequence[FurnitureView], voxel_size: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+def fuse_views(views: Sequence[FurnitureView], voxel_size: float = FUSION_VOXEL) -> tuple[np.ndarray, np.ndarray]:
     """Back-project every view's valid (masked) depth into the object frame and voxel-average.
 
     Returns points (N, 3) float64 metres and colours (N, 3) uint8. Raises GopiInputError when no
@@ -27,7 +28,7 @@ def fuse_views(views: Sequence[FurnitureView], voxel_size: float = 0.01) -> tupl
     return voxel_downsample(np.concatenate(pts), voxel_size, np.concatenate(cols))
 
 
-def mesh_surface_points(mesh, voxel_size: float = 0.01, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def mesh_surface_points(mesh, voxel_size: float = FUSION_VOXEL, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Sample a trimesh.Trimesh's surface densely (about 4 samples per voxel face) and voxel-average.
 
     Returns points (N, 3) float64 and colours (N, 3) uint8 (the mesh's face colours, grey if none).
@@ -51,14 +52,14 @@ def mesh_surface_points(mesh, voxel_size: float = 0.01, seed: int = 0) -> tuple[
     return voxel_downsample(np.asarray(pts), voxel_size, fc[face_idx].astype(np.uint8))
 
 
-def from_views(views: Sequence[FurnitureView], category: str, support: str = "floor", voxel_size: float = 0.01,
+def from_views(views: Sequence[FurnitureView], category: str, support: str = "floor", voxel_size: float = FUSION_VOXEL,
                mesh=None, name: str = "") -> FurniturePrior:
     """FurniturePrior from V >= 1 RGB-D views (their cameras' world frame is the object frame)."""
     pts, cols = fuse_views(views, voxel_size)
     return FurniturePrior(pts, cols, category, support, tuple(views), mesh, name)
 
 
-def from_mesh(mesh, category: str, support: str = "floor", voxel_size: float = 0.01, name: str = "",
+def from_mesh(mesh, category: str, support: str = "floor", voxel_size: float = FUSION_VOXEL, name: str = "",
               seed: int = 0) -> FurniturePrior:
     """FurniturePrior from a trimesh.Trimesh already in the object frame."""
     pts, cols = mesh_surface_points(mesh, voxel_size, seed)
@@ -66,7 +67,7 @@ def from_mesh(mesh, category: str, support: str = "floor", voxel_size: float = 0
 
 
 def from_points(points: np.ndarray, colors: np.ndarray | None, category: str, support: str = "floor",
-                voxel_size: float | None = 0.01, name: str = "") -> FurniturePrior:
+                voxel_size: float | None = FUSION_VOXEL, name: str = "") -> FurniturePrior:
     """FurniturePrior from an object-frame point cloud (N, 3) with optional colours (N, 3)."""
     P = np.asarray(points, dtype=np.float64)
     if P.ndim != 2 or P.shape[1] != 3:

@@ -15,7 +15,7 @@ import numpy as np
 from gopi_geo.errors import GopiInputError
 
 from .features import FeatureConfig, candidate_features, feature_names, label_distance
-from .model import CandidateScorer, GBRanker, mean_top1_distance, top1_hit_rate
+from .model import CandidateScorer, GBRanker
 from .ranker import group_standardise
 
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from gopi_geo.categories import rule
 
-from .mesh import MAT_FABRIC, MAT_GLASS, MAT_PLAIN, Mesh, box, box_minmax, concat, cylinder
+from .mesh import MAT_FABRIC, Mesh, box, box_minmax, concat, cylinder
 
 WOODS = np.array([[150, 111, 72], [110, 76, 48], [190, 150, 105], [80, 58, 40], [205, 180, 140], [60, 45, 35]])
 FABRICS = np.array([[120, 130, 145], [150, 60, 55], [70, 95, 80], [190, 180, 160], [60, 70, 110], [200, 150, 90],

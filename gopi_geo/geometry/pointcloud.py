@@ -46,8 +46,8 @@ def backproject_valid(depth: np.ndarray, camera: Camera, valid: np.ndarray | Non
     return backproject_pixels(D, camera, rows, cols), rows, cols
 
 
-def pixel_normals(depth: np.ndarray, camera: Camera, rows: np.ndarray, cols: np.ndarray, step: int = 3,
-                  max_jump: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+def pixel_normals(depth: np.ndarray, camera: Camera, rows: np.ndarray, cols: np.ndarray, step: int,
+                  max_jump: float) -> tuple[np.ndarray, np.ndarray]:
     """Unit world normals (N, 3) at pixels (rows, cols) from central differences of the back-projected
     depth ``step`` pixels away (larger steps average out depth noise), oriented toward the camera.
 
@@ -77,20 +77,3 @@ def pixel_normals(depth: np.ndarray, camera: Camera, rows: np.ndarray, cols: np.
     flip = np.einsum("ij,ij->i", n, camera.center - p) < 0
     n[flip] *= -1.0
     return n, ok
-
-
-def estimate_normals(points: np.ndarray, radius: float = 0.05, max_nn: int = 30, viewpoint=None) -> np.ndarray:
-    """Unit normals (N, 3) of an unorganised cloud (N, 3) by open3d's hybrid KNN/radius PCA; oriented
-    toward ``viewpoint`` (3,) when given. Slower than ``pixel_normals`` (about 40 ms for 23 k points)."""
-    import open3d as o3d
-
-    P = np.ascontiguousarray(np.asarray(points, dtype=np.float64))
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise GopiInputError("points", f"expected shape Nx3, got {P.shape}")
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P))
-    pc.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius, max_nn=max_nn))
-    n = np.asarray(pc.normals).copy()
-    if viewpoint is not None:
-        flip = np.einsum("ij,ij->i", n, np.asarray(viewpoint, float) - P) < 0
-        n[flip] *= -1.0
-    return n

@@ -7,7 +7,7 @@ World z up (gravity -z), metres, radians; OpenCV camera.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -111,7 +111,7 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
     sel = rng.choice(len(P), cfg.n_analysis, replace=False) if len(P) > cfg.n_analysis else np.arange(len(P))
     sel.sort()
     S = P[sel]
-    normals, n_ok = pixel_normals(depth, cam, rows[sel], cols[sel], cfg.normal_step)
+    normals, n_ok = pixel_normals(depth, cam, rows[sel], cols[sel], cfg.normal_step, cfg.normal_max_jump)
     tm["normals"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import furniture as fur
+from ..config import FUSION_VOXEL
 from ..errors import GopiInputError
 from ..types import SUPPORTS, Camera, FurniturePrior, FurnitureView, Pose, SceneObservation, as_array
 from .images import read_depth, read_mask, read_rgb, write_depth, write_mask, write_rgb
@@ -131,7 +132,7 @@ def load_views(views_dir) -> list[FurnitureView]:
     return views
 
 
-def load_furniture(furniture_dir, voxel_size: float = 0.01) -> FurniturePrior:
+def load_furniture(furniture_dir, voxel_size: float = FUSION_VOXEL) -> FurniturePrior:
     """Read CASE/furniture/ into a FurniturePrior: points fused from views/ if present, else sampled
     from the mesh, else read from points.ply. A mesh, when present, is kept for collision tests."""
     d = Path(furniture_dir)
@@ -160,7 +161,7 @@ def load_furniture(furniture_dir, voxel_size: float = 0.01) -> FurniturePrior:
     raise GopiInputError(str(d), "no furniture geometry: expected views/, mesh.(ply|obj|glb) or points.ply")
 
 
-def load_case(case_dir, voxel_size: float = 0.01) -> Case:
+def load_case(case_dir, voxel_size: float = FUSION_VOXEL) -> Case:
     """Read an insertion case folder (never its reference.json)."""
     d = Path(case_dir)
     if not d.is_dir():
