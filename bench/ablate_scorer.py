@@ -41,7 +41,7 @@ def _drop(data, group: str, features):
 
 
 def main(argv=None):
-    from gopi_geo.bench.compare import list_cases
+    from gopi_geo.io.cases import list_cases
     from gopi_geo.scorer.features import DESCRIPTOR_GROUPS, FeatureConfig, feature_names
     from gopi_geo.scorer.model import CandidateScorer
     from gopi_geo.scorer.train import CandidateData, collect, selection_metrics

@@ -33,7 +33,7 @@ def main() -> int:
             return 2
         try:
             path.write_text(src.replace(old, new))
-            proc = subprocess.run([sys.executable, "-m", "pytest", "tests", "-q", "-x", "-p", "no:cacheprovider"],
+            proc = subprocess.run([sys.executable, "-m", "pytest", "tests", "-q", "-p", "no:cacheprovider"],
                                   cwd=ROOT, capture_output=True, text=True)
         finally:
             path.write_text(src)

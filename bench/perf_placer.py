@@ -32,7 +32,7 @@ def main(argv=None):
     ap.add_argument("--cores", default="0", help="taskset CPU list ('' = no pinning)")
     args = ap.parse_args(argv)
 
-    from gopi_geo.bench.compare import list_cases
+    from gopi_geo.io.cases import list_cases
 
     cases = [str(c) for c in list_cases(args.data, args.split)[: args.n]]
     out = Path(tempfile.mkdtemp(prefix="perf_placer_"))

@@ -68,17 +68,12 @@ def from_mesh(mesh, category: str, support: str = "floor", voxel_size: float = F
 
 def from_points(points: np.ndarray, colors: np.ndarray | None, category: str, support: str = "floor",
                 voxel_size: float | None = FUSION_VOXEL, name: str = "") -> FurniturePrior:
-    """FurniturePrior from an object-frame point cloud (N, 3) with optional colours (N, 3)."""
+    """FurniturePrior from an object-frame point cloud (N, 3) with optional colours (N, 3) (grey
+    when None), voxel-averaged on ``voxel_size`` metres (None: every point)."""
     P = np.asarray(points, dtype=np.float64)
-    if P.ndim != 2 or P.shape[1] != 3:
-        raise GopiInputError("furniture.points", f"expected shape Nx3, got {P.shape}")
-    C = np.full(P.shape, 160, np.uint8) if colors is None else np.asarray(colors)
-    if C.shape != P.shape:
-        raise GopiInputError("furniture.colors", f"expected shape {P.shape[0]}x3, got {C.shape}")
-    keep = np.all(np.isfinite(P), axis=1)
-    P, C = P[keep], C[keep]
-    if len(P) == 0:
-        raise GopiInputError("furniture.points", "the furniture has no valid points")
-    if voxel_size:
-        P, C = voxel_downsample(P, voxel_size, C)
+    C = np.full(P.shape, 160, np.uint8) if colors is None else colors
+    prior = FurniturePrior(P, C, category, support, (), None, name)  # validates, drops non-finite points
+    if not voxel_size:
+        return prior
+    P, C = voxel_downsample(prior.points, voxel_size, prior.colors)
     return FurniturePrior(P, C, category, support, (), None, name)

@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 from gopi_geo.bench.boxroom import FLOOR, BoxRoom, look_at
+from gopi_geo.geometry.collision import prepare_furniture
+from gopi_geo.geometry.scene import analyze_scene
 from gopi_geo.types import Camera, SceneObservation
 
 
@@ -39,3 +41,15 @@ def axis_camera() -> Camera:
     f = 100, principal point (50, 50): world (x, y, z) projects to (50 + 100 x / z, 50 + 100 y / z)."""
     K = np.array([[100.0, 0, 50.0], [0, 100.0, 50.0], [0, 0, 1]])
     return Camera(K, np.eye(4), 100, 100)
+
+
+@pytest.fixture(scope="module")
+def geom(scene):
+    """The shared box room scene, analysed with the default configuration."""
+    return analyze_scene(scene)
+
+
+@pytest.fixture(scope="module")
+def cube(cube_prior):
+    """The 0.5 m cube's collision data."""
+    return prepare_furniture(cube_prior)

@@ -10,16 +10,6 @@ from gopi_geo.geometry.scene import analyze_scene
 from gopi_geo.types import Pose
 
 
-@pytest.fixture(scope="module")
-def geom(scene):
-    return analyze_scene(scene)
-
-
-@pytest.fixture(scope="module")
-def cube(cube_prior):
-    return prepare_furniture(cube_prior)
-
-
 def test_support_floor_and_ceiling(geom, cube, box_room):
     t = np.array([[1.0, 0.0, box_room.floor_z], [1.0, 0.0, box_room.floor_z + 0.1], [2.0, -1.0, box_room.floor_z - 0.02]])
     r = check_support(geom, cube, t, np.zeros(3))

@@ -7,20 +7,9 @@ from gopi_geo.bench.boxroom import box_mesh
 from gopi_geo.errors import GopiInputError
 from gopi_geo.geometry.collision import check_collision, check_free_space, check_poses, occupancy_grid, prepare_furniture
 from gopi_geo.transforms import pose_points
-from gopi_geo.geometry.scene import analyze_scene
 from gopi_geo.types import Pose
 
 CAB = Pose([2.0, 1.5, 0.0], 0.2)  # the shared fixture's cabinet (room frame), size 0.6 x 0.8 x 0.9
-
-
-@pytest.fixture(scope="module")
-def geom(scene):
-    return analyze_scene(scene)
-
-
-@pytest.fixture(scope="module")
-def cube(cube_prior):
-    return prepare_furniture(cube_prior)
 
 
 def _world(box_room, poses_room):
