@@ -96,7 +96,10 @@ def make_dataset(out, n_train: int, n_val: int, n_test: int, seed: int = 0, work
     mpath = out / "manifest.json"
     if mpath.exists():
         old = json.loads(mpath.read_text())
-        if old.get("seed") != seed or old.get("config") != manifest["config"] or old.get("generator_version") != __version__:
+        # settings added since an old manifest was written read as their (behaviour-preserving) defaults
+        old_cfg = {**{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(GeneratorConfig()).items()
+                      if k != "nthreads"}, **old.get("config", {})}
+        if old.get("seed") != seed or old_cfg != manifest["config"] or old.get("generator_version") != __version__:
             from gopi_geo.errors import GopiInputError
 
             raise GopiInputError(str(mpath), "exists with a different seed, configuration or generator version; use another --out")

@@ -18,6 +18,7 @@ from gopi_geo.types import Camera, FurniturePrior, FurnitureView, Pose, SceneObs
 
 from . import __version__
 from . import furniture_models as fm
+from . import sensors
 from .layout import Layout, furnish
 from .mesh import Mesh, concat
 from .render import Renderer
@@ -46,6 +47,13 @@ class GeneratorConfig:
     max_mask_frac: float = 0.5                # area of M / image area
     max_near_frac: float = 0.1                # pixels closer than 0.4 m / image pixels (camera hugging a wall)
     pad_range: tuple = (0.02, 0.08)           # padding of M per side, fraction of the instance box side
+    # what real captures and users add (all off by default: the f3d-v1 preset; see presets.py)
+    sensors: tuple = ()                       # depth sensor models drawn per case (sensors.SENSORS); () = exact
+    mask_model: str = "tight"                 # "tight": pad_range on every side; "rough": hand-drawn (sensors.rough_rect)
+    principal_point_offset: float = 0.0       # true cx, cy off the image centre by up to this share of the size
+    gravity_error_deg: float = 0.0            # reported camera pose tilted by up to this (about the target's contact)
+    focal_error: float = 0.0                  # reported focal length off by up to this share
+    pp_error_px: float = 0.0                  # reported principal point off by up to this many pixels
     tries_per_view: int = 40
     nthreads: int = 0                          # open3d ray-casting threads (0 = all)
 
@@ -85,7 +93,7 @@ def build_scene(seed: int, split: str, scene: int, attempt: int = 0, cfg: Genera
     return SceneWorld(room, L, poses, renderer, room_type, attempt)
 
 
-def _look_camera(center, yaw, pitch, fx, cfg: GeneratorConfig) -> Camera:
+def _look_camera(center, yaw, pitch, fx, cfg: GeneratorConfig, pp=(0.0, 0.0)) -> Camera:
     f = np.array([np.cos(pitch) * np.cos(yaw), np.cos(pitch) * np.sin(yaw), -np.sin(pitch)])
     x = np.cross(f, [0.0, 0.0, 1.0])
     x /= np.linalg.norm(x)
@@ -93,7 +101,7 @@ def _look_camera(center, yaw, pitch, fx, cfg: GeneratorConfig) -> Camera:
     T = np.eye(4)
     T[:3, :3] = np.stack([x, y, f], 1)
     T[:3, 3] = center
-    K = np.array([[fx, 0, (cfg.width - 1) / 2], [0, fx, (cfg.height - 1) / 2], [0, 0, 1.0]])
+    K = np.array([[fx, 0, (cfg.width - 1) / 2 + pp[0]], [0, fx, (cfg.height - 1) / 2 + pp[1]], [0, 0, 1.0]])
     return Camera(K, T, cfg.width, cfg.height)
 
 
@@ -124,7 +132,7 @@ def _full_silhouette(W: SceneWorld, k: int, cam: Camera, cfg) -> float:
     return float((face >= 0).sum() * step * step)
 
 
-def _sample_camera(W: SceneWorld, k: int, rng, cfg, free) -> Camera | None:
+def _sample_camera(W: SceneWorld, k: int, rng, cfg, free, rng_real=None) -> Camera | None:
     room, it = W.room, W.layout.items[k]
     size = it.size
     local_c = np.array([it.x, it.y, it.z + size[2] / 2])
@@ -144,7 +152,10 @@ def _sample_camera(W: SceneWorld, k: int, rng, cfg, free) -> Camera | None:
         hfov = np.radians(rng.uniform(*cfg.hfov_deg))
         fx = (cfg.width / 2) / np.tan(hfov / 2)
         center = room.R @ np.r_[xy, h] + room.t
-        return _look_camera(center, room.yaw + yaw, pitch, fx, cfg)
+        pp = (0.0, 0.0)
+        if cfg.principal_point_offset and rng_real is not None:  # its own stream: the f3d-v1 draws stay as they were
+            pp = tuple(rng_real.uniform(-1, 1, 2) * cfg.principal_point_offset * np.array([cfg.width, cfg.height]))
+        return _look_camera(center, room.yaw + yaw, pitch, fx, cfg, pp)
     return None
 
 
@@ -198,6 +209,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
     """Try to make insertion sample ``view`` of the scene. Returns (Case, Reference, target index) or None."""
     sid = SPLITS.index(split)
     rng = _rng(seed, sid, scene, W.attempt, 1000 + view)
+    rng_real = _rng(seed, sid, scene, W.attempt, 2000 + view)  # the hard preset's draws, apart from the others
     items = W.layout.items
     obstacles = unary_union([it.footprint(0.3) for it in items]) if items else None
     region = W.room.shape.buffer(-0.35)
@@ -208,7 +220,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
     npx = cfg.width * cfg.height
     for tries in range(cfg.tries_per_view):
         k = int(cand[rng.integers(len(cand))])
-        cam = _sample_camera(W, k, rng, cfg, free)
+        cam = _sample_camera(W, k, rng, cfg, free, rng_real)
         if cam is None:
             continue
         # quick preview at 1/16 of the rays: reject hopeless cameras before the full render
@@ -228,17 +240,28 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
         v0, v1, u0, u1 = rows[0], rows[-1], cols[0], cols[-1]
         pu, pv = (u1 - u0 + 1), (v1 - v0 + 1)
         pad = rng.uniform(*cfg.pad_range, 4)
-        u0 = int(max(0, np.floor(u0 - pad[0] * pu - 1)))
-        u1 = int(min(cfg.width - 1, np.ceil(u1 + pad[1] * pu + 1)))
-        v0 = int(max(0, np.floor(v0 - pad[2] * pv - 1)))
-        v1 = int(min(cfg.height - 1, np.ceil(v1 + pad[3] * pv + 1)))
+        if cfg.mask_model == "rough":
+            u0, v0, u1, v1 = sensors.rough_rect((u0, v0, u1, v1), (cfg.width, cfg.height), rng_real)
+        else:
+            u0 = int(max(0, np.floor(u0 - pad[0] * pu - 1)))
+            u1 = int(min(cfg.width - 1, np.ceil(u1 + pad[1] * pu + 1)))
+            v0 = int(max(0, np.floor(v0 - pad[2] * pv - 1)))
+            v1 = int(min(cfg.height - 1, np.ceil(v1 + pad[3] * pv + 1)))
         if (u1 - u0 + 1) * (v1 - v0 + 1) > cfg.max_mask_frac * npx:
             continue
         M = np.zeros((cfg.height, cfg.width), bool)
         M[v0:v1 + 1, u0:u1 + 1] = True
         open_mask = bool(u0 == 0 or v0 == 0 or u1 == cfg.width - 1 or v1 == cfg.height - 1)
         d = _noisy(depth, inc, rng) if cfg.noise else depth
-        scene_obs = SceneObservation(rgb, d, M, cam, name="")
+        sensor = str(rng_real.choice(cfg.sensors)) if cfg.sensors else ("noise" if cfg.noise else "exact")
+        if cfg.sensors:
+            d = sensors.sensor_depth(depth, inc, sensor, rng_real)
+        reported = cam
+        if cfg.gravity_error_deg:
+            reported = sensors.tilted_camera(reported, W.poses[k].t, cfg.gravity_error_deg, rng_real)
+        if cfg.focal_error or cfg.pp_error_px:
+            reported = sensors.reported_intrinsics(reported, cfg.focal_error, cfg.pp_error_px, rng_real)
+        scene_obs = SceneObservation(rgb, d, M, reported, name="")
         it = items[k]
         views = _object_views(it.mesh, cfg)
         pts, cols_ = views[0].points()
@@ -257,7 +280,11 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
                    "target_instance": int(k), "camera_tries": tries + 1,
                    "mask_rect": [u0, v0, u1, v1], "visible_pixels": vis, "visible_ratio": round(float(ratio), 4),
                    "free_orientation": bool(it.free), "noise": bool(cfg.noise), "wall_thickness": float(room.wall_thickness),
+
                    "openings": [_opening_json(room, o) for o in room.openings]})
+        if reported is not cam or cfg.sensors or cfg.mask_model != "tight":  # f3d-v1 references stay as they were
+            ref.extra.update({"sensor": sensor, "mask_model": cfg.mask_model,
+                              "true_camera": {"K": cam.K.tolist(), "T_world_from_camera": cam.T_world_from_camera.tolist()}})
         return Case(scene_obs, prior, ""), ref, k
     return None
 

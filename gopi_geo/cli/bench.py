@@ -30,15 +30,21 @@ def _res(value: str, name: str) -> tuple[int, int]:
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1), help="worker processes")
 @click.option("--resolution", default="640x480", show_default=True, help="scene image size WxH (paper: 1920x1080)")
 @click.option("--object-resolution", default=256, show_default=True, type=click.IntRange(16), help="furniture view size (paper: 1024)")
-@click.option("--noise/--no-noise", default=False, show_default=True, help="depth sensor noise, grazing-angle holes, dropout")
+@click.option("--preset", default="hard", show_default=True, type=click.Choice(["hard", "f3d-v1"]),
+              help="hard: sensor noise, hand-drawn masks, camera errors; f3d-v1: the first benchmark (exact depth, tight masks)")
+@click.option("--noise/--no-noise", default=False, show_default=True,
+              help="f3d-v1 only: its depth noise model (grazing-angle holes, dropout)")
 @click.option("--mesh/--no-mesh", "with_mesh", default=False, show_default=True, help="also write furniture/mesh.ply")
-def make_cmd(out, n_train, n_val, n_test, seed, workers, resolution, object_resolution, noise, with_mesh):
+def make_cmd(out, n_train, n_val, n_test, seed, workers, resolution, object_resolution, preset, noise, with_mesh):
     """Generate (or resume) a procedural Front3D-Insertion-style benchmark."""
     from ..bench.generator.dataset import make_dataset
-    from ..bench.generator.generate import GeneratorConfig
+    from ..bench.generator.presets import preset_config
 
     w, h = _res(resolution, "--resolution")
-    cfg = GeneratorConfig(width=w, height=h, object_resolution=object_resolution, noise=noise, with_mesh=with_mesh)
+    if noise and preset != "f3d-v1":
+        raise click.UsageError("--noise is the f3d-v1 noise model; the hard preset always models a depth sensor")
+    cfg = preset_config(preset, width=w, height=h, object_resolution=object_resolution, noise=noise,
+                        with_mesh=with_mesh)
     m = make_dataset(out, n_train, n_val, n_test, seed=seed, workers=workers, cfg=cfg)
     r = m["last_run"]
     click.echo(f"{out}: {sum(len(v) for v in m['splits'].values())} cases; generated {r['cases_generated']} in {r['seconds']} s")
