@@ -75,6 +75,21 @@ class FrustumConfig:
 
 
 @dataclass(frozen=True)
+class LevelConfig:
+    """Refining the reported gravity (``geometry.level``): capture apps report it a degree or two off,
+    which tilts a 3 m floor by 5-10 cm, more than the support and plane tolerances."""
+
+    search_deg: float = 3.0  # the up direction is searched within this of the reported one
+    coarse_step_deg: float = 0.5  # first grid of directions (rings this far apart)
+    fine_step_deg: float = 0.125  # second grid, around the best of the first
+    coarse_bin: float = 0.02  # m, height bins scored on the first grid
+    fine_bin: float = 0.01  # m, and on the second
+    n_points: int = 2000  # analysed points used (about a 0.3 degree median error on the hard preset)
+    min_correction_deg: float = 0.6  # below this the reported gravity is kept: the estimate's own error
+    max_correction_deg: float = 2.5  # an estimate this far off is more likely a slope than an app's error: kept
+
+
+@dataclass(frozen=True)
 class SceneConfig:
     """``geometry.scene.analyze_scene``: points, structure, occupancy, BEV map, frustum."""
 
@@ -90,6 +105,7 @@ class SceneConfig:
     bev_cell: float = 0.05  # m, cell of the bird's-eye map
     bev_margin: float = 0.5  # m, the bird's-eye map extends this far beyond the points
     build_fcl: bool = True  # build the FCL OcTree of the obstacles (the exact collision test)
+    level: LevelConfig = field(default_factory=LevelConfig)
     support: SupportConfig = field(default_factory=SupportConfig)
     walls: WallConfig = field(default_factory=WallConfig)
     frustum: FrustumConfig = field(default_factory=FrustumConfig)
@@ -204,5 +220,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "LevelConfig", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

@@ -18,6 +18,7 @@ from ..types import SceneObservation
 from .bev import BEVMap, bev_map
 from .collision import OccupancyGrid, occupancy_grid
 from .frustum import Frustum, insertion_frustum
+from .level import estimate_up, level_camera, rotation_to_z
 from .planes import SupportPlanes, fit_support_planes, plane_distance
 from .pointcloud import backproject_valid, pixel_normals
 from .projection import summed_area
@@ -36,7 +37,10 @@ class SceneGeometry:
     bool M, structure (H, W) bool (pixels seeing floor / ceiling / wall), mask_sat summed-area table
     of M; frustum: the insertion frustum; camera; fallbacks: human-readable list of the fallbacks
     used; timings_s: seconds per stage; frustum_rect: M's bounding rectangle (u0, v0, u1, v1);
-    wall_extent_margin: metres a wall acts beyond its observed ends (``WallConfig.extent_margin``).
+    wall_extent_margin: metres a wall acts beyond its observed ends (``WallConfig.extent_margin``);
+    level (3, 3): the rotation about the camera centre from the reported world into the levelled one
+    everything here is expressed in (identity when the reported gravity was kept; ``geometry.level``),
+    level_deg its angle.
     """
 
     points: np.ndarray
@@ -57,6 +61,8 @@ class SceneGeometry:
     timings_s: dict
     frustum_rect: tuple
     wall_extent_margin: float
+    level: np.ndarray
+    level_deg: float
 
 
 def structure_masks(points: np.ndarray, support: SupportPlanes, walls: list[Wall], tol: float,
@@ -103,16 +109,31 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
         P, rows, cols = backproject_valid(depth, cam)
     C = scene.rgb[rows, cols]
     tm["backproject"] = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    pts, colors = voxel_downsample(P, cfg.voxel_size, C) if cfg.voxel_size else (P, C)
-    tm["downsample"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()
     sel = rng.choice(len(P), cfg.n_analysis, replace=False) if len(P) > cfg.n_analysis else np.arange(len(P))
     sel.sort()
-    S = P[sel]
     normals, n_ok = pixel_normals(depth, cam, rows[sel], cols[sel], cfg.normal_step, cfg.normal_max_jump)
     tm["normals"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    fallbacks = []
+    R_level, level_deg = np.eye(3), 0.0
+    up = estimate_up(P[sel], np.random.default_rng(seed), cfg.level)  # its own stream: the rest stays seeded as before
+    angle = float(np.degrees(np.arccos(np.clip(up[2], -1.0, 1.0))))
+    if cfg.level.min_correction_deg <= angle <= cfg.level.max_correction_deg:
+        R_level, level_deg = rotation_to_z(up), angle
+        c = cam.center
+        P = (P - c) @ R_level.T + c
+        normals = normals @ R_level.T
+        cam = level_camera(cam, R_level)
+        fallbacks.append(f"gravity:levelled_{angle:.1f}deg")
+    elif angle > cfg.level.max_correction_deg:
+        fallbacks.append(f"gravity:kept_reported (the scene says {angle:.1f} deg off)")
+    S = P[sel]
+    tm["level"] = time.perf_counter() - t1
+    t1 = time.perf_counter()
+    pts, colors = voxel_downsample(P, cfg.voxel_size, C) if cfg.voxel_size else (P, C)
+    tm["downsample"] = time.perf_counter() - t1
 
     t1 = time.perf_counter()
     support = fit_support_planes(S, cam.center, cfg.support)
@@ -147,7 +168,6 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
     tm["bev_frustum"] = time.perf_counter() - t1
     tm["total"] = time.perf_counter() - t0
 
-    fallbacks = []
     if support.floor_source != "ransac":
         fallbacks.append(f"floor:{support.floor_source}")
     if support.ceiling_source != "ransac":
@@ -159,4 +179,4 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
     for a in (pts, colors, structure, mask_sat):
         a.setflags(write=False)
     return SceneGeometry(pts, colors, support, walls, yaw, yaw_src, bev, grid, depth, scene.mask, structure,
-                         mask_sat, frustum, cam, fallbacks, tm, scene.mask_rect, margin)
+                         mask_sat, frustum, cam, fallbacks, tm, scene.mask_rect, margin, R_level, level_deg)
