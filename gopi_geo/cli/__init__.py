@@ -28,6 +28,7 @@ def main():
 
 
 from .bench import bench  # noqa: E402
+from .imports import import_cmd  # noqa: E402
 from .inspect import inspect_cmd  # noqa: E402
 from .place import place_cmd  # noqa: E402
 from .train import train  # noqa: E402
@@ -36,6 +37,7 @@ main.add_command(place_cmd)
 main.add_command(inspect_cmd)
 main.add_command(bench)
 main.add_command(train)
+main.add_command(import_cmd)
 
 if __name__ == "__main__":
     main()
