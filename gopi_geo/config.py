@@ -86,6 +86,7 @@ class LevelConfig:
     fine_bin: float = 0.01  # m, and on the second
     n_points: int = 2000  # analysed points used (about a 0.3 degree median error on the hard preset)
     min_correction_deg: float = 0.6  # below this the reported gravity is kept: the estimate's own error
+    min_gain: float = 0.05  # the levelled heights must be this much flatter than the reported ones (else kept)
     max_correction_deg: float = 2.5  # an estimate this far off is more likely a slope than an app's error: kept
 
 
@@ -139,6 +140,24 @@ class CheckConfig:
 
 # ----------------------------------------------------------------------------- placer stages
 @dataclass(frozen=True)
+class MaskPrior:
+    """How users draw M around the object's visible rectangle R: each side's gap (M's side minus R's,
+    in pixels) is pad * R's extent + px, pad ~ N(mean, sd) independently per side. ``placer.fit``
+    scores a pose by the likelihood of M's four gaps under the mixture of a careful and a quick way
+    of drawing, ``weight`` of the quick one under ``CandidateConfig.mask = "auto"``. A peaked density
+    (not a uniform) gives each case one best pose: the one whose margins are the most typical."""
+
+    tight_mean: float = 0.05  # a mask drawn carefully: a few % of margin per side ...
+    tight_sd: float = 0.02
+    tight_px: float = 1.0  # ... plus a pixel
+    rough_mean: float = 0.14  # a quick box: anything up to about 30% per side, sometimes cutting in
+    rough_sd: float = 0.10
+    rough_px: float = 0.0
+    sd_px: float = 1.5  # px of spread whatever the extent (the fit points' own rectangle is a pixel short)
+    weight: float = 0.5  # prior share of quick masks under mask="auto"
+
+
+@dataclass(frozen=True)
 class CandidateConfig:
     """``placer.candidates``: coarse grid, projection fit, refinement, the checked subset."""
 
@@ -160,7 +179,13 @@ class CandidateConfig:
     n_checked: int = 96  # candidates given the full checks (an equal share per coarse yaw direction)
     dedupe_cell: float = 0.02  # m, one checked candidate per cell ...
     dedupe_yaw_deg: float = 2.0  # ... and per this many degrees of yaw
-    mask_padding: float = 0.05  # share of the object's extent users leave around it when drawing M
+    mask: str = "iou"  # how M is read: "iou" (the first wave's rule, the default: IoU with the rectangle a
+    # careful user would draw), or the mask prior: "tight", "rough", "auto" (unknown: their mixture).
+    # "auto" gains 11 points of TransAcc on the hard val split and loses 3 of Overall (docs/robustness.md)
+    mask_prior: MaskPrior = field(default_factory=MaskPrior)
+    behind_structure_penalty: float = 50.0  # log-likelihood taken off poses behind walls / floor / ceiling
+    iou_share: float = 0.5  # share of the checked candidates taken by the careful-user IoU (mask != "iou")
+    mask_padding: float = 0.05  # share of the object's extent in the tight mask's margin, for the fit_iou descriptor
     mask_padding_px: float = 1.0  # px added to that margin per side
     min_ceiling_height: float = 2.2  # m above the floor: lowest ceiling tried when it is not seen
     max_ceiling_height: float = 3.6  # m above the floor: highest one tried
@@ -173,7 +198,8 @@ class CandidateConfig:
 class HeuristicWeights:
     """Weights of the ``geo`` ranking score (``placer.ranking.heuristic_score``), chosen on val."""
 
-    fit: float = 3.0  # IoU of the visible rectangle with M
+    fit: float = 3.0  # fit to M: (1 - mask_fit_share) * fit_iou + mask_fit_share * mask_fit
+    mask_fit_share: float = 0.5  # the mask prior's share of the fit term (chosen on the val splits of both presets)
     feasible: float = 1.5  # bonus when every check passes
     per_failed_check: float = 0.5  # malus per failed check
     back_to_wall: float = 0.6  # wall-backed categories: exp(-back gap / back_to_wall_scale)
@@ -220,5 +246,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "LevelConfig", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

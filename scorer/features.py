@@ -24,7 +24,7 @@ from gopi_geo.transforms import rotate_xy
 
 # the placer's descriptor names, grouped for the ablation study
 DESCRIPTOR_GROUPS = {
-    "fit": ("fit_iou", "overflow", "coverage", "inside_frustum", "edge_left", "edge_top", "edge_right", "edge_bottom"),
+    "fit": ("fit_iou", "mask_fit", "overflow", "coverage", "inside_frustum", "edge_left", "edge_top", "edge_right", "edge_bottom"),
     "walls": ("wall_back", "wall_front", "wall_left", "wall_right", "wall_pen"),
     "axes": ("axis_align", "faces_camera"),
     "free_space": ("ahead_free", "ahead_blocked", "ahead_unknown", "under_occupied", "hidden", "behind_structure",

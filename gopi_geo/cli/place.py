@@ -16,7 +16,7 @@ def _error_line(case_dir, err: str) -> str:
 
 def _place_one(args):
     """Place one case; returns (case_dir, placement or None, error line or None)."""
-    case_dir, method, k, seed, weights, out_path, viz, glb = args
+    case_dir, method, k, seed, weights, mask, out_path, viz, glb = args
     from ..errors import GopiInputError
     from ..io import load_case
     from ..methods import run_method
@@ -25,7 +25,12 @@ def _place_one(args):
     try:
         case = load_case(case_dir)
         t_load = time.perf_counter() - t0
-        pl = run_method(method, case.scene, case.furniture, seed=seed, k=k, weights=weights)
+        config = None
+        if mask != "iou":
+            from ..config import CandidateConfig, PlacerConfig
+
+            config = PlacerConfig(candidates=CandidateConfig(mask=mask))
+        pl = run_method(method, case.scene, case.furniture, seed=seed, k=k, config=config, weights=weights)
         pl.timing_s["load"] = t_load
         pl.timing_s["with_load"] = time.perf_counter() - t0
         pl.save(out_path)
@@ -54,10 +59,12 @@ def _place_one(args):
 @click.option("--weights", type=click.Path(path_type=Path, dir_okay=False), envvar="GOPI_GEO_WEIGHTS",
               help="trained ranker weights for a learned method (default: the shipped ones; "
                    "env GOPI_GEO_WEIGHTS)")
+@click.option("--mask", default="iou", show_default=True, type=click.Choice(["iou", "tight", "rough", "auto"]),
+              help="how M was drawn: iou (the first wave's rule), tight, rough, auto (unknown); see docs/robustness.md")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1), help="processes")
 @click.option("--viz/--no-viz", default=False, help="also write a picture per case (.png next to the .json)")
 @click.option("--glb/--no-glb", default=False, help="also write the placed scene as a GLB (.glb next to the .json)")
-def place_cmd(cases, method, out_dir, out, k, seed, weights, workers, viz, glb):
+def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb):
     """Place the furniture of each case folder CASES; writes placement.json files."""
     from ..errors import GopiInputError
 
@@ -66,7 +73,7 @@ def place_cmd(cases, method, out_dir, out, k, seed, weights, workers, viz, glb):
     if out is None and out_dir is None:
         raise GopiInputError("--out-dir", "give --out-dir DIR (or --out FILE for one case)")
     w = None if weights is None else str(weights)
-    jobs = [(c, method, k, seed, w, out if out is not None else Path(out_dir) / f"{Path(c).name}.json", viz, glb)
+    jobs = [(c, method, k, seed, w, mask, out if out is not None else Path(out_dir) / f"{Path(c).name}.json", viz, glb)
             for c in cases]
     from tqdm import tqdm
 
@@ -86,6 +93,6 @@ def place_cmd(cases, method, out_dir, out, k, seed, weights, workers, viz, glb):
             t = pl.pose.t
             click.echo(f"{Path(case_dir).name}: t = [{t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}] m, yaw = {pl.pose.yaw:.3f} rad, "
                        f"score {pl.score:.3f}, {'feasible' if pl.feasible else 'NOT feasible'}, "
-                       f"{len(pl.alternatives)} alternatives, {pl.timing_s['total'] * 1000:.0f} ms -> {job[5]}")
+                       f"{len(pl.alternatives)} alternatives, {pl.timing_s['total'] * 1000:.0f} ms -> {job[6]}")
     if failed:
         raise SystemExit(1 if failed < len(jobs) else 2)

@@ -36,9 +36,10 @@ def flatness(points: np.ndarray, directions: np.ndarray, bin_size: float) -> np.
     return (counts.reshape(len(directions), nb).astype(np.float64) ** 2).sum(1)
 
 
-def estimate_up(points: np.ndarray, rng: np.random.Generator, config: LevelConfig = LevelConfig()) -> np.ndarray:
+def estimate_up(points: np.ndarray, rng: np.random.Generator, config: LevelConfig = LevelConfig()):
     """Up direction (3,) unit that makes the (N, 3) points' horizontal surfaces flattest, within
-    ``search_deg`` of +z (the reported up); ``n_points`` of them are used."""
+    ``search_deg`` of +z (the reported up), ``n_points`` of them used; and its gain: how much flatter
+    the heights are along it than along +z (relative, >= 0)."""
     P = np.asarray(points, dtype=np.float64)
     if len(P) > config.n_points:
         P = P[rng.choice(len(P), config.n_points, replace=False)]
@@ -46,7 +47,10 @@ def estimate_up(points: np.ndarray, rng: np.random.Generator, config: LevelConfi
     D = direction_grid(config.search_deg, config.coarse_step_deg)
     best = D[int(np.argmax(flatness(P, D, config.coarse_bin)))]
     D = direction_grid(config.coarse_step_deg, config.fine_step_deg, best)
-    return D[int(np.argmax(flatness(P, D, config.fine_bin)))]
+    D = np.vstack([D, [0.0, 0.0, 1.0]])
+    F = flatness(P, D, config.fine_bin)
+    k = int(np.argmax(F))
+    return D[k], float(F[k] / max(F[-1], 1.0) - 1.0)
 
 
 def rotation_to_z(up: np.ndarray) -> np.ndarray:

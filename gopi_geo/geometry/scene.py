@@ -118,9 +118,11 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
     t1 = time.perf_counter()
     fallbacks = []
     R_level, level_deg = np.eye(3), 0.0
-    up = estimate_up(P[sel], np.random.default_rng(seed), cfg.level)  # its own stream: the rest stays seeded as before
+    up, gain = estimate_up(P[sel], np.random.default_rng(seed), cfg.level)  # its own stream: the rest stays as before
     angle = float(np.degrees(np.arccos(np.clip(up[2], -1.0, 1.0))))
-    if cfg.level.min_correction_deg <= angle <= cfg.level.max_correction_deg:
+    if gain < cfg.level.min_gain:
+        pass  # the reported gravity explains the scene about as well: keep it
+    elif cfg.level.min_correction_deg <= angle <= cfg.level.max_correction_deg:
         R_level, level_deg = rotation_to_z(up), angle
         c = cam.center
         P = (P - c) @ R_level.T + c

@@ -12,15 +12,17 @@ import numpy as np
 
 from ..categories import is_seat
 from ..config import PlacerConfig
+from ..errors import GopiInputError
 from ..geometry.bev import furniture_bearing
 from ..geometry.collision import FurnitureGeometry
 from ..geometry.frustum import Frustum
 from ..geometry.scene import SceneGeometry
 from ..transforms import wrap_angle
-from .fit import expected_object_rect, fit_points, projection_fit, support_heights
+from .fit import expected_object_rect, fit_points, mask_log_likelihood, rect_iou, support_heights, visible_rects
 from .poses import axis_yaws, dedupe, local_grid, snap_to_axes, top_distinct, yaw_bins
 from .records import Candidates
 
+MASK_MODES = ("auto", "tight", "rough", "iou")
 # the 12 edges of the frustum volume between z_near and z_far, as corner index pairs: near corners
 # 0-3, far corners 4-7 (same order as Frustum.rays)
 _EDGES = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
@@ -130,42 +132,55 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
     yaw facing the nearest furniture seen), snapped onto the room axes, then ``n_checked`` distinct
     ones (an equal share per coarse yaw direction). Appends the fallbacks it used to ``fallbacks``."""
     cfg = config.candidates
+    if cfg.mask not in MASK_MODES:
+        raise GopiInputError("mask", f"must be one of {', '.join(MASK_MODES)}, got {cfg.mask!r}")
     eps = config.checks.zbuffer_eps
     pts = fit_points(furn, cfg.n_fit_points, rng)
     T, Y, free_z = coarse_poses(geom, furn, config, rng, fallbacks)
     expected = expected_object_rect(geom.frustum_rect, cfg.mask_padding, cfg.mask_padding_px, geom.camera)
+    image = (geom.camera.width, geom.camera.height)
+    ious = []  # the fit_iou descriptor of every fitted pose, in the order of the scores
 
-    def fit(t, yaw):
-        return projection_fit(geom, pts, t, yaw, expected, eps, cfg.fit_chunk)
+    def fit(t, yaw):  # the search score: the mask likelihood, or the IoU under the first wave's rule
+        if cfg.mask == "iou":
+            rects = visible_rects(geom, pts, t, yaw, eps, cfg.fit_chunk)
+            ious.append(rect_iou(rects, expected))
+            return ious[-1]
+        rects, behind = visible_rects(geom, pts, t, yaw, eps, cfg.fit_chunk, config.checks.free_margin)
+        ious.append(rect_iou(rects, expected))
+        ll = mask_log_likelihood(rects, geom.frustum_rect, image, cfg.mask_prior, cfg.mask)
+        # a pose behind the room's structure fits a loose M as well as any: the free-space check
+        # would reject it, so it must not crowd the candidates out
+        return np.where(behind > config.checks.max_behind_structure, ll - cfg.behind_structure_penalty, ll)
 
     def on_support(t):  # a free-height candidate keeps the height it was sampled at
         if not free_z:
             t[:, 2] = support_heights(geom, furn, t[:, :2])
         return t
 
-    iou = fit(T, Y)
-    allT, allY, allI = [T], [Y], [iou]
-    order = np.argsort(-iou, kind="stable")
+    score = fit(T, Y)
+    allT, allY, allS = [T], [Y], [score]
+    order = np.argsort(-score, kind="stable")
     # the projection barely tells front from back (a box fits M equally well either way), so keep
     # the best of every coarse yaw direction: the ranking decides between them
     ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
     seeds = np.concatenate([top_distinct(order[ybin[order] == b], T, Y, cfg.n_refine,
                                          cfg.coarse_spacing * cfg.seed_min_dist_factor,
                                          np.radians(cfg.seed_min_yaw_deg)) for b in np.unique(ybin)]).astype(np.int64)
-    st, sy, siou = T[seeds], Y[seeds], iou[seeds]
+    st, sy, sscore = T[seeds], Y[seeds], score[seeds]
     step = cfg.refine_step
     for _ in range(cfg.refine_rounds):
         rt, ry, _ = local_grid(st, sy, step, cfg.refine_n, cfg.refine_yaw_step, cfg.refine_n_yaw)
-        ri = fit(on_support(rt), ry)
+        rs = fit(on_support(rt), ry)
         allT.append(rt)
         allY.append(ry)
-        allI.append(ri)
+        allS.append(rs)
         n_g = len(rt) // max(len(st), 1)
-        best = ri.reshape(len(st), n_g).argmax(1) + np.arange(len(st)) * n_g
-        better = ri[best] > siou
+        best = rs.reshape(len(st), n_g).argmax(1) + np.arange(len(st)) * n_g
+        better = rs[best] > sscore
         st = np.where(better[:, None], rt[best], st)
         sy = np.where(better, ry[best], sy)
-        siou = np.maximum(siou, ri[best])
+        sscore = np.maximum(sscore, rs[best])
         step *= 0.5
     if cfg.seat_bearing_yaws and is_seat(category):
         d = config.descriptors
@@ -175,16 +190,37 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
             bt, byw, _ = local_grid(st[found], by[found], cfg.refine_step, 1, cfg.refine_yaw_step, cfg.refine_n_yaw)
             allT.append(on_support(bt))
             allY.append(byw)
-            allI.append(fit(bt, byw))
-    T, Y, iou = np.concatenate(allT), np.concatenate(allY), np.concatenate(allI)
+            allS.append(fit(bt, byw))
+    T, Y, score = np.concatenate(allT), np.concatenate(allY), np.concatenate(allS)  # the search scores
+    fit_iou = np.concatenate(ious)
     n_generated = len(T)
 
     if cfg.axis_snap > 0:  # furniture a few degrees off the room axes stands on them
         Y = snap_to_axes(Y, geom.room_yaw, cfg.axis_snap)
-    order = np.argsort(-iou, kind="stable")
     ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
     n_dir = 4 * (cfg.n_between_yaws + 1)
     share = -(-cfg.n_checked // n_dir)
-    pick = np.concatenate([dedupe(order[ybin[order] == b], T, Y, share, cfg.dedupe_cell, np.radians(cfg.dedupe_yaw_deg))
-                           for b in np.unique(ybin)])
-    return Candidates(T[pick], wrap_angle(Y[pick]), iou[pick], int(n_generated), bool(free_z))
+    orders = [np.argsort(-score, kind="stable")]
+    if cfg.mask != "iou" and cfg.iou_share > 0:  # also the careful-user fits: a loose M's best fit may be infeasible
+        orders.append(np.argsort(-fit_iou, kind="stable"))
+    shares = [share] if len(orders) == 1 else [share - int(round(cfg.iou_share * share)), int(round(cfg.iou_share * share))]
+    picks = []
+    for order, n in zip(orders, shares):
+        picks += [dedupe(order[ybin[order] == b], T, Y, n, cfg.dedupe_cell, np.radians(cfg.dedupe_yaw_deg))
+                  for b in np.unique(ybin)]
+    pick = np.unique(np.concatenate(picks)) if len(orders) > 1 else np.concatenate(picks)
+    if cfg.mask == "iou":
+        return Candidates(T[pick], wrap_angle(Y[pick]), score[pick], int(n_generated), bool(free_z))
+    # per seen side, relative to the case's best: 1 for the most typical margins, e^-0.5 one sd off per side
+    ll = score[pick]
+    finite = np.isfinite(ll)
+    top = ll[finite].max() if finite.any() else 0.0
+    n_sides = max(int(np.sum(_seen_sides(geom))), 1)
+    mask_fit = np.where(finite, np.exp((np.where(finite, ll, top) - top) / n_sides), 0.0)
+    return Candidates(T[pick], wrap_angle(Y[pick]), fit_iou[pick], int(n_generated), bool(free_z), mask_fit)
+
+
+def _seen_sides(geom: SceneGeometry) -> np.ndarray:
+    """(4,) bool: M's sides not on the image border (left, top, right, bottom)."""
+    u0, v0, u1, v1 = geom.frustum_rect
+    return np.array([u0 > 0, v0 > 0, u1 < geom.camera.width - 1, v1 < geom.camera.height - 1])

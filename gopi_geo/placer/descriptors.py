@@ -94,7 +94,7 @@ def compute(geom: SceneGeometry, furn: FurnitureGeometry, cands: Candidates, che
     mrect = np.array([u0 + 0.5, v0 + 0.5, u1 - 0.5, v1 - 0.5])
     edges = rect_edge_errors(fr.rect, mrect, max(mrect[2] - mrect[0], mrect[3] - mrect[1]) + 1)
     return Descriptors(
-        fit_iou=cands.fit_iou, overflow=fr.value, coverage=fr.coverage, inside_frustum=fr.inside,
+        fit_iou=cands.fit_iou, mask_fit=cands.mask_fit, overflow=fr.value, coverage=fr.coverage, inside_frustum=fr.inside,
         edge_left=edges[:, 0], edge_top=edges[:, 1], edge_right=edges[:, 2], edge_bottom=edges[:, 3],
         wall_back=wd[:, 0], wall_front=wd[:, 1], wall_left=wd[:, 2], wall_right=wd[:, 3], wall_pen=checks.wall.value,
         axis_align=axis_alignment(yaw, geom.room_yaw), faces_camera=faces_camera(t, yaw, geom.camera.center),

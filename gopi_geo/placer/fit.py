@@ -1,14 +1,18 @@
 """How well a posed furniture's z-buffered projection fits M: the candidates' first score.
 
-The object's visible rectangle is expected a little inside M's rectangle (users leave a margin
-when they draw M); each pose is scored by the IoU of its visible rectangle with that expectation.
-World z up, metres, radians; rectangles are (u0, v0, u1, v1) inclusive pixel indices.
+Users leave a margin when they draw M, of a size nobody knows: a careful user a few %, a quick one
+anything up to a third of the object, sometimes cutting into it. So a pose is scored by how likely
+M's four gaps to its visible rectangle are under those two ways of drawing (``mask_log_likelihood``),
+not by an inverted padding rule. The IoU with the rectangle a careful user would draw (``fit_iou``)
+is kept as a descriptor. World z up, metres, radians; rectangles are (u0, v0, u1, v1) inclusive
+pixel indices.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..camera import Camera
+from ..config import MaskPrior
 from ..geometry.collision import FurnitureGeometry
 from ..geometry.projection import rect_area, visible_rect, zbuffer_visibility
 from ..geometry.scene import SceneGeometry
@@ -65,14 +69,57 @@ def support_heights(geom: SceneGeometry, furn: FurnitureGeometry, xy: np.ndarray
     return geom.support.floor_z(xy) - furn.bounds[0, 2]
 
 
-def projection_fit(geom: SceneGeometry, pts: np.ndarray, t: np.ndarray, yaw: np.ndarray, expected: np.ndarray,
-                   eps: float, chunk: int) -> np.ndarray:
-    """IoU (N,) of each pose's visible rectangle (furniture points ``pts`` (P, 3) at t (N, 3), yaw (N,),
-    z-buffered against the scene depth within ``eps`` metres) with the ``expected`` rectangle (4,);
-    ``chunk`` poses at a time."""
-    ious = []
+def visible_rects(geom: SceneGeometry, pts: np.ndarray, t: np.ndarray, yaw: np.ndarray, eps: float,
+                  chunk: int, behind_margin: float | None = None):
+    """(N, 4) visible rectangles of furniture points ``pts`` (P, 3) at t (N, 3), yaw (N,), z-buffered
+    against the scene depth within ``eps`` metres; ``chunk`` poses at a time. With ``behind_margin``
+    (metres) also (N,) the share of the points more than that behind a wall, floor or ceiling pixel
+    (impossible space: the pose is behind the room's structure)."""
+    rects, behind = [], []
     for a in range(0, len(t), chunk):
         W = pose_points(pts, t[a:a + chunk], yaw[a:a + chunk])
-        vis, pix, _, _ = zbuffer_visibility(geom.camera, W, geom.depth, geom.mask, eps)
-        ious.append(rect_iou(visible_rect(pix, vis, geom.camera.width), expected))
-    return np.concatenate(ious)
+        vis, pix, ok, z = zbuffer_visibility(geom.camera, W, geom.depth, geom.mask, eps)
+        rects.append(visible_rect(pix, vis, geom.camera.width))
+        if behind_margin is not None:
+            d = geom.depth.reshape(-1)[pix]
+            struct = geom.structure.reshape(-1)[pix]
+            behind.append((ok & struct & (d > 0) & (z > d + behind_margin)).mean(-1))
+    R = np.concatenate(rects) if rects else np.zeros((0, 4), np.int64)
+    if behind_margin is None:
+        return R
+    return R, (np.concatenate(behind) if behind else np.zeros(0))
+
+
+def projection_fit(geom: SceneGeometry, pts: np.ndarray, t: np.ndarray, yaw: np.ndarray, expected: np.ndarray,
+                   eps: float, chunk: int) -> np.ndarray:
+    """IoU (N,) of each pose's visible rectangle (``visible_rects``) with the ``expected`` one (4,)."""
+    return rect_iou(visible_rects(geom, pts, t, yaw, eps, chunk), expected)
+
+
+def mask_log_likelihood(rect: np.ndarray, mask_rect, image_size, prior: MaskPrior, mask: str) -> np.ndarray:
+    """log p(M | visible rectangle) (N,) of rectangles (N, 4) for M's rectangle (4,): each side's gap
+    (M's side outside R's, px) as pad * R's extent + px, pad ~ N(mean, sd), under the tight and the
+    rough prior (``MaskPrior``), sides on the image border left out (M is cut there), summed over the
+    sides; ``mask`` "tight" | "rough" | "auto" (their mixture). An empty rectangle scores -inf."""
+    R = np.asarray(rect, np.float64)
+    u0, v0, u1, v1 = (float(x) for x in mask_rect)
+    W, H = image_size
+    w = np.maximum(R[:, 2] - R[:, 0] + 1, 1.0)
+    h = np.maximum(R[:, 3] - R[:, 1] + 1, 1.0)
+    gaps = np.stack([R[:, 0] - u0, R[:, 1] - v0, u1 - R[:, 2], v1 - R[:, 3]], 1)  # left, top, right, bottom
+    ext = np.stack([w, h, w, h], 1)
+    seen = np.array([u0 > 0, v0 > 0, u1 < W - 1, v1 < H - 1], float)  # sides cut by the border tell nothing
+    terms = {}
+    for name, mean, sd, px in (("tight", prior.tight_mean, prior.tight_sd, prior.tight_px),
+                               ("rough", prior.rough_mean, prior.rough_sd, prior.rough_px)):
+        s = np.sqrt(sd ** 2 + (prior.sd_px / ext) ** 2)
+        z = ((gaps - px) / ext - mean) / s
+        terms[name] = ((-0.5 * z ** 2 - np.log(s)) * seen).sum(1)
+    if mask == "tight":
+        ll = terms["tight"]
+    elif mask == "rough":
+        ll = terms["rough"]
+    else:
+        ll = np.logaddexp(np.log1p(-prior.weight) + terms["tight"], np.log(prior.weight) + terms["rough"])
+    empty = R[:, 2] < R[:, 0]
+    return np.where(empty, -np.inf, ll)

@@ -16,14 +16,16 @@ from .records import CandidateSet, Descriptors
 
 def heuristic_score(desc: Descriptors, category: str, weights: HeuristicWeights = HeuristicWeights()) -> np.ndarray:
     """The ``geo`` ranking score (N,), higher is better:
-    fit * IoU(visible rectangle, M) + feasible * [all checks pass] - per_failed_check * #failed
+    fit * ((1 - mask_fit_share) * IoU(visible rectangle, a careful user's M) + mask_fit_share * mask_fit (how
+    typical M's margins are; = the IoU under mask="iou")) + feasible * [all checks pass] - per_failed_check * #failed
     + back_to_wall * exp(-max(back gap, 0) / back_to_wall_scale) (wall-backed categories only)
     + faces_camera * max(cos(front, to camera), 0) + axis * cos(4 (yaw - room yaw)) + ahead_free * share
     of free floor in front (seats instead: faces_furniture * share of blocked floor in front +
     furniture_front_back * (share of furniture straight ahead - share straight behind): a seat faces
     its table or desk and does not turn its back on it)."""
     w = weights
-    s = w.fit * desc.fit_iou + w.feasible * (desc.n_failed == 0) - w.per_failed_check * desc.n_failed
+    fit = (1.0 - w.mask_fit_share) * desc.fit_iou + w.mask_fit_share * desc.mask_fit
+    s = w.fit * fit + w.feasible * (desc.n_failed == 0) - w.per_failed_check * desc.n_failed
     if is_wall_backed(category):
         s = s + w.back_to_wall * np.exp(-np.maximum(desc.wall_back, 0.0) / w.back_to_wall_scale)
     s = s + w.faces_camera * np.maximum(desc.faces_camera, 0.0) + w.axis * desc.axis_align

@@ -19,14 +19,21 @@ from ..types import FurniturePrior
 @dataclass(frozen=True)
 class Candidates:
     """Candidate poses: t (N, 3) object origin, yaw (N,), fit_iou (N,) IoU of the visible projection's
-    rectangle with the rectangle expected inside M; n_generated: poses scored before the checked
-    subset was picked; free_z: the ceiling was not seen, so heights were sampled, not supported."""
+    rectangle with the one a careful user would draw inside M; mask_fit (N,) in (0, 1]: how typical
+    M's margins around it are (``fit.mask_log_likelihood`` per side, relative to the case's best;
+    = fit_iou under mask="iou"); n_generated: poses scored before the checked subset was picked;
+    free_z: the ceiling was not seen, so heights were sampled, not supported."""
 
     t: np.ndarray
     yaw: np.ndarray
     fit_iou: np.ndarray
     n_generated: int
     free_z: bool = False
+    mask_fit: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.mask_fit is None:
+            object.__setattr__(self, "mask_fit", self.fit_iou)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -76,7 +83,7 @@ class Checks:
 class Descriptors:
     """What the ranking sees of each candidate, (N,) each (``placer.descriptors`` computes them).
 
-    Projection fit: fit_iou, overflow (r), coverage of M, inside_frustum (share of points inside the
+    Projection fit: fit_iou, mask_fit (see Candidates), overflow (r), coverage of M, inside_frustum (share of points inside the
     lateral frustum), edge_* (signed offsets of the visible rectangle's sides from M's, / M's side).
     Walls: wall_back / _front / _left / _right free distance (m) from each face to the nearest wall,
     wall_pen (m, p95 penetration). Axes: axis_align cos(4 (yaw - room yaw)), faces_camera cos.
@@ -87,6 +94,7 @@ class Descriptors:
     """
 
     fit_iou: np.ndarray
+    mask_fit: np.ndarray
     overflow: np.ndarray
     coverage: np.ndarray
     inside_frustum: np.ndarray

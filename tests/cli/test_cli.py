@@ -118,3 +118,17 @@ def test_the_installed_executable(tmp_path):
                           capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
     assert proc.returncode == 0, proc.stderr
     assert json.loads((tmp_path / "p.json").read_text())["feasible"] is True
+
+
+def test_place_mask_option_reaches_the_placer(tmp_path):
+    outs = {}
+    for mask in ("iou", "rough"):
+        out = tmp_path / f"{mask}.json"
+        res = run("place", EXAMPLE, "--method", "geo", "--out", out, "--mask", mask)
+        assert res.exit_code == 0, res.output
+        outs[mask] = json.loads(out.read_text())
+    # the rough prior reads M's margins differently: another candidate set, another best pose or score
+    assert outs["iou"]["extra"]["n_checked"] != outs["rough"]["extra"]["n_checked"] or \
+        outs["iou"]["pose"] != outs["rough"]["pose"] or outs["iou"]["score"] != outs["rough"]["score"]
+    res = run("place", EXAMPLE, "--out", tmp_path / "x.json", "--mask", "loose")
+    assert res.exit_code == 2 and "loose" in res.output

@@ -69,5 +69,5 @@ def test_estimate_up_on_points_of_two_tilted_planes():
     table = np.c_[rng.uniform(0, 1, (500, 2)), np.full(500, 0.75)]
     wall = np.c_[np.full(800, 2.0), rng.uniform(-2, 2, 800), rng.uniform(0, 2.5, 800)]
     P = np.concatenate([floor, table, wall]) @ R.T
-    est = estimate_up(P, np.random.default_rng(1))
-    assert np.degrees(np.arccos(est @ up)) < 0.15
+    est, gain = estimate_up(P, np.random.default_rng(1))
+    assert np.degrees(np.arccos(est @ up)) < 0.15 and gain > 0.5  # much flatter than the reported heights

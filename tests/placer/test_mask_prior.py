@@ -1,0 +1,54 @@
+"""The mask prior: M's margins around the visible rectangle, scored under careful and quick drawing."""
+import numpy as np
+import pytest
+
+from gopi_geo import furniture
+from gopi_geo.bench.boxroom import Box, BoxRoom, box_mesh, look_at
+from gopi_geo.config import CandidateConfig, MaskPrior, PlacerConfig
+from gopi_geo.errors import GopiInputError
+from gopi_geo.placer import Placer
+from gopi_geo.placer.fit import mask_log_likelihood
+from gopi_geo.types import Pose, SceneObservation
+
+SIZE = (0.5, 0.9, 0.8)
+
+
+def test_likelihood_of_known_margins():
+    p = MaskPrior(tight_mean=0.05, tight_sd=0.02, tight_px=0.0, rough_mean=0.15, rough_sd=0.1, rough_px=0.0, sd_px=0.0)
+    M = (100, 100, 199, 199)
+    R = np.array([[105, 105, 194, 194]])  # 5 px gaps on a 90 px rectangle: pad 0.0556 per side
+    z = (5 / 90 - 0.05) / 0.02
+    want_tight = 4 * (-0.5 * z ** 2 - np.log(0.02))
+    assert mask_log_likelihood(R, M, (640, 480), p, "tight")[0] == pytest.approx(want_tight)
+    zr = (5 / 90 - 0.15) / 0.1
+    assert mask_log_likelihood(R, M, (640, 480), p, "rough")[0] == pytest.approx(4 * (-0.5 * zr ** 2 - np.log(0.1)))
+    auto = mask_log_likelihood(R, M, (640, 480), p, "auto")[0]
+    assert auto == pytest.approx(np.logaddexp(np.log(0.5) + want_tight, np.log(0.5) + 4 * (-0.5 * zr ** 2 - np.log(0.1))))
+    # a side on the image border tells nothing: only three sides count
+    Mb = (0, 100, 199, 199)
+    z0 = (5 / 90 - 0.05) / 0.02
+    assert mask_log_likelihood(R, Mb, (640, 480), p, "tight")[0] == pytest.approx(3 * (-0.5 * z0 ** 2 - np.log(0.02)))
+    assert mask_log_likelihood(np.array([[-1, -1, -2, -2]]), M, (640, 480), p, "auto")[0] == -np.inf
+
+
+def _case(pads):
+    """A cabinet in a box room, M its visible box padded by ``pads`` (left, top, right, bottom) shares."""
+    target = Pose([1.2, 0.4, 0.0], np.pi / 2)
+    room = BoxRoom((6.0, 5.0, 2.7), 0.2, (1.0, -1.0), 0.3, (Box(target, SIZE),))
+    w = room.world_from_room
+    cam = look_at(w.transform([-1.5, -1.5, 1.5]), w.transform([1.2, 0.6, 0.4]), 200, 150, 75.0)
+    depth, label, _ = room.render(cam)
+    rows, cols = np.nonzero(label == 10)
+    u0, u1, v0, v1 = cols.min(), cols.max(), rows.min(), rows.max()
+    wd, ht = u1 - u0 + 1, v1 - v0 + 1
+    M = np.zeros(depth.shape, bool)
+    M[max(int(v0 - pads[1] * ht), 0):int(v1 + pads[3] * ht) + 1, max(int(u0 - pads[0] * wd), 0):int(u1 + pads[2] * wd) + 1] = True
+    d2, _, rgb = BoxRoom(room.size, room.yaw, room.offset, room.floor_z).render(cam)
+    return SceneObservation(rgb, d2, M, cam), room.to_world(target)
+
+
+def test_unknown_mask_mode_is_an_input_error():
+    scene, _ = _case((0.05, 0.05, 0.05, 0.05))
+    prior = furniture.from_mesh(box_mesh(SIZE), "cabinet", "floor", voxel_size=0.02)
+    with pytest.raises(GopiInputError, match="mask"):
+        Placer(PlacerConfig(candidates=CandidateConfig(mask="loose"))).place(scene, prior)
