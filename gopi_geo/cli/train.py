@@ -24,6 +24,7 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
     from ..scorer.features import FeatureConfig, feature_names
     from ..scorer.train import CandidateData, collect
 
+    _refuse_sealed(data)
     cases = list_cases(data, split)
     cases = cases[:n] if n else cases
     if not cases:
@@ -44,6 +45,27 @@ def _val_candidates(data: Path, n_val: int, cache: Path, seed: int, workers: int
     labels `train scorer` fits to)."""
     val = _split_candidates(data, "val", n_val, cache, seed, workers, features)
     return val.relabelled(plain_yaw_weight=plain_yaw_weight) if plain_yaw_weight else val
+
+
+def _refuse_sealed(data: Path) -> None:
+    """A GopiInputError when ``data`` is a sealed test split (``bench.generator.presets.SEALED``): it is
+    run once per shipped model by `bench compare`, never trained or chosen on."""
+    import json
+
+    from ..bench.generator.presets import SEALED, preset_of
+    from ..errors import GopiInputError
+
+    man = Path(data) / "manifest.json"
+    if not man.is_file():
+        return
+    try:
+        m = json.loads(man.read_text())
+    except json.JSONDecodeError:
+        return
+    key = (preset_of(m.get("config", {})), m.get("seed"))
+    if key in SEALED:
+        raise GopiInputError("--data", f"{data} is the sealed test split (preset {key[0]}, seed {key[1]}): "
+                                       "it is never used for training or selection")
 
 
 # options that `train scorer` and `train blend` share

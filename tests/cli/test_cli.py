@@ -132,3 +132,22 @@ def test_place_mask_option_reaches_the_placer(tmp_path):
         outs["iou"]["pose"] != outs["rough"]["pose"] or outs["iou"]["score"] != outs["rough"]["score"]
     res = run("place", EXAMPLE, "--out", tmp_path / "x.json", "--mask", "loose")
     assert res.exit_code == 2 and "loose" in res.output
+
+
+def test_training_and_selection_refuse_the_sealed_split(tmp_path):
+    from gopi_geo.bench.generator.presets import SEALED
+
+    (preset, seed), = SEALED
+    data = tmp_path / "sealed"
+    res = run("bench", "make", "--preset", preset, "--seed", seed, "--out", data, "--n-train", 0, "--n-val", 1,
+              "--n-test", 0, "--resolution", "160x120", "--object-resolution", 32)
+    assert res.exit_code == 0, res.output
+    for cmd in (["train", "scorer", "--data", data, "--out", tmp_path / "s", "--epochs", 1],
+                ["train", "blend", "--data", data, "--out", tmp_path / "b"]):
+        res = run(*cmd)
+        assert res.exit_code == 2 and "sealed test split" in res.output, res.output
+    other = tmp_path / "other"  # any other seed of the same preset is fine to select on
+    run("bench", "make", "--preset", preset, "--seed", seed + 1, "--out", other, "--n-train", 0, "--n-val", 1,
+        "--n-test", 0, "--resolution", "160x120", "--object-resolution", 32)
+    res = run("train", "blend", "--data", other, "--out", tmp_path / "b2")
+    assert "sealed" not in res.output
