@@ -91,6 +91,23 @@ class LevelConfig:
 
 
 @dataclass(frozen=True)
+class GravityConfig:
+    """``geometry.gravity.estimate_gravity`` (``gopi-geo import`` without a pose): up direction from the largest up-facing plane, height from the floor."""
+
+    max_tilt_deg: float = 60.0  # degrees world up may lean off the image's up (pitch / roll within +-60)
+    n_points: int = 20000  # valid pixels analysed (a seeded uniform subset: enough for a few-cm plane)
+    normal_step_deg: float = 0.45  # central-difference step of the pixel normals as a view angle: 4 px at
+    # f = 525 px (averages Kinect noise), at least 1 px, and wider than the blocks of an upsampled depth
+    max_jump: float = 0.05  # relative depth step that marks a depth edge (no normal there)
+    threshold: float = 0.03  # m, plane inlier distance: ~3 sigma of Kinect-class noise at 2-3 m
+    n_hyp: int = 512  # RANSAC hypotheses (vectorised, scored at once)
+    n_score: int = 4000  # points each hypothesis is scored on
+    min_plane_points: int = 200  # up-facing points (of n_points) a plane or a normal cluster needs
+    refine_agree_deg: float = 5.0  # the floor's own fit replaces the up when it agrees within this
+    support: SupportConfig = field(default_factory=SupportConfig)  # floor consensus along the found up
+
+
+@dataclass(frozen=True)
 class SceneConfig:
     """``geometry.scene.analyze_scene``: points, structure, occupancy, BEV map, frustum."""
 
@@ -246,5 +263,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

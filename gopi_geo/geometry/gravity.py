@@ -13,12 +13,12 @@ at (0, 0, height), world x = the camera's x made horizontal, world y = its forwa
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..camera import Camera, check_intrinsics
-from ..config import SupportConfig
+from ..config import GravityConfig, SupportConfig
 from ..errors import GopiInputError
 from .planes import fit_plane_lsq, horizontal_planes, ransac_plane
 from .pointcloud import backproject_valid, pixel_normals
@@ -26,23 +26,6 @@ from .pointcloud import backproject_valid, pixel_normals
 IMAGE_UP = np.array([0.0, -1.0, 0.0])  # the image's up direction in camera coordinates (OpenCV y down)
 # camera (x right, y down, z forward) -> a frame whose +z is IMAGE_UP: ransac_plane's "horizontal" test
 _UPRIGHT_FROM_CV = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-
-
-@dataclass(frozen=True)
-class GravityConfig:
-    """``estimate_gravity``: up direction from the largest up-facing plane, height from the floor."""
-
-    max_tilt_deg: float = 60.0  # degrees world up may lean off the image's up (pitch / roll within +-60)
-    n_points: int = 20000  # valid pixels analysed (a seeded uniform subset: enough for a few-cm plane)
-    normal_step_deg: float = 0.45  # central-difference step of the pixel normals as a view angle: 4 px at
-    # f = 525 px (averages Kinect noise), at least 1 px, and wider than the blocks of an upsampled depth
-    max_jump: float = 0.05  # relative depth step that marks a depth edge (no normal there)
-    threshold: float = 0.03  # m, plane inlier distance: ~3 sigma of Kinect-class noise at 2-3 m
-    n_hyp: int = 512  # RANSAC hypotheses (vectorised, scored at once)
-    n_score: int = 4000  # points each hypothesis is scored on
-    min_plane_points: int = 200  # up-facing points (of n_points) a plane or a normal cluster needs
-    refine_agree_deg: float = 5.0  # the floor's own fit replaces the up when it agrees within this
-    support: SupportConfig = field(default_factory=SupportConfig)  # floor consensus along the found up
 
 
 @dataclass(frozen=True, eq=False)
