@@ -44,8 +44,8 @@ GT = "gt"
 class CompareConfig:
     """workers: parallel worker processes (0 = run in this process, no isolation); timeout_s: per-case
     limit on the method call; seed, k (alternatives; None = the method's default) and weights (a
-    trained ranker's path, for a learned method; None = the shipped one): passed to every method
-    call; limit: at most this many cases (None =
+    trained ranker's path, for a learned method; None = the shipped one), mask (how M is read,
+    ``CandidateConfig.mask``; None = the default): passed to every method call; limit: at most this many cases (None =
     all); metric: how measurements are made; tasks_per_worker: cases a worker process runs before it is
     replaced (None = it lives for the whole run, so a method's models load once per worker, as in
     `gopi-geo place`; 1 = a fresh process per case)."""
@@ -55,6 +55,7 @@ class CompareConfig:
     seed: int = 0
     k: int | None = None
     weights: str | None = None
+    mask: str | None = None
     limit: int | None = None
     tasks_per_worker: int | None = None
     metric: M.MetricConfig = field(default_factory=M.MetricConfig)
@@ -115,7 +116,12 @@ def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dic
                 signal.setitimer(signal.ITIMER_REAL, cfg.timeout_s)
             try:
                 t0 = time.perf_counter()
-                placement = run_method(method, case.scene, case.furniture, seed=cfg.seed, k=cfg.k,
+                config = None
+                if cfg.mask is not None:
+                    from gopi_geo.config import CandidateConfig, PlacerConfig
+
+                    config = PlacerConfig(candidates=CandidateConfig(mask=cfg.mask))
+                placement = run_method(method, case.scene, case.furniture, seed=cfg.seed, k=cfg.k, config=config,
                                        weights=cfg.weights)
                 rec["latency_s"] = time.perf_counter() - t0
             finally:

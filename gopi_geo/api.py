@@ -9,17 +9,17 @@ from .methods import run_method
 from .types import FurniturePrior, Placement, SceneObservation
 
 
-def place(scene: SceneObservation, furniture: FurniturePrior, method: str = "geo+scorer", k: int = 5, seed: int = 0,
+def place(scene: SceneObservation, furniture: FurniturePrior, method: str = "geo+scorer", k: int | None = None, seed: int = 0,
           config: PlacerConfig | None = None, weights=None) -> Placement:
     """Place ``furniture`` in ``scene`` with a registered method (``gopi_geo.available_methods()``):
     "geo" (heuristic ranking), "geo+scorer" (learned ranking, the default), "geo+gb", "trivial".
-    ``k`` alternatives, ``seed`` for every random step, ``config`` a PlacerConfig, ``weights`` a path to
+    ``k`` alternatives (None: ``config.ranking.k``, 5), ``seed`` for every random step, ``config`` a PlacerConfig, ``weights`` a path to
     trained weights for a learned method. Returns a Placement (pose, score, checks, alternatives,
     timings, fallbacks)."""
     return run_method(method, scene, furniture, seed=seed, k=k, config=config, weights=weights)
 
 
-def place_case(case_dir, method: str = "geo+scorer", k: int = 5, seed: int = 0, config: PlacerConfig | None = None,
+def place_case(case_dir, method: str = "geo+scorer", k: int | None = None, seed: int = 0, config: PlacerConfig | None = None,
                weights=None) -> Placement:
     """``place`` on a case folder (the case format); loading time is added to ``timing_s["load"]``."""
     from .io import load_case

@@ -174,6 +174,9 @@ class MaskPrior:
     weight: float = 0.5  # prior share of quick masks under mask="auto"
 
 
+MASK_MODES = ("iou", "tight", "rough", "auto")  # the ways of reading M (CandidateConfig.mask)
+
+
 @dataclass(frozen=True)
 class CandidateConfig:
     """``placer.candidates``: coarse grid, projection fit, refinement, the checked subset."""
@@ -263,5 +266,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "MASK_MODES", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

@@ -35,7 +35,10 @@ DESCRIPTORS = tuple(n for g in DESCRIPTOR_GROUPS.values() for n in g)
 # the descriptor columns of rankers saved before the seat descriptors (furniture_ahead / _behind,
 # faces_nearest_furniture) existed (their .json has no "descriptors" list): kept so those weights
 # still load and score the same
-DESCRIPTORS_V1 = tuple(n for n in DESCRIPTORS if n not in ("furniture_ahead", "furniture_behind", "faces_nearest_furniture"))
+DESCRIPTORS_V1 = ("fit_iou", "overflow", "coverage", "inside_frustum", "edge_left", "edge_top", "edge_right",
+                  "edge_bottom", "wall_back", "wall_front", "wall_left", "wall_right", "wall_pen", "axis_align",
+                  "faces_camera", "ahead_free", "ahead_blocked", "ahead_unknown", "under_occupied", "hidden",
+                  "behind_structure", "collision", "collides", "n_failed", "cam_dist", "support_gap")  # frozen: 26
 
 
 WIDE_FIELDS = ("wide_k", "wide_radius", "wide_voxel", "wide_pool")

@@ -84,8 +84,9 @@ def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureCo
     X, P = candidate_features(cs, features)
     sym = symmetry_order(case.furniture.category)
     heur = heuristic_score(cs.desc, case.furniture.category)
-    errors = (np.linalg.norm(cs.t - ref.pose.t, axis=1), np.degrees(yaw_error(cs.yaw, ref.pose.yaw, 1)),
-              np.degrees(yaw_error(cs.yaw, ref.pose.yaw, sym)))
+    t, yaw = cs.world_poses()  # the reference is in the caller's world, not the levelled one
+    errors = (np.linalg.norm(t - ref.pose.t, axis=1), np.degrees(yaw_error(yaw, ref.pose.yaw, 1)),
+              np.degrees(yaw_error(yaw, ref.pose.yaw, sym)))
     dist = label_distance(*errors)
     return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.n_failed.astype(np.float32), errors
 

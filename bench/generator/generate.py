@@ -57,6 +57,15 @@ class GeneratorConfig:
     tries_per_view: int = 40
     nthreads: int = 0                          # open3d ray-casting threads (0 = all)
 
+    def __post_init__(self):
+        from gopi_geo.errors import GopiInputError
+
+        if self.mask_model not in ("tight", "rough"):
+            raise GopiInputError("mask_model", f"must be 'tight' or 'rough', got {self.mask_model!r}")
+        unknown = [x for x in self.sensors if x not in sensors.SENSORS]
+        if unknown:
+            raise GopiInputError("sensors", f"unknown {unknown}; known: {', '.join(sensors.SENSORS)}")
+
 
 @dataclass
 class SceneWorld:

@@ -80,8 +80,7 @@ def sensor_depth(depth: np.ndarray, incidence: np.ndarray, sensor: str, rng: np.
         up_r = np.clip((np.arange(H) * LIDAR_SIZE[0] / H).astype(int), 0, LIDAR_SIZE[0] - 1)
         up_c = np.clip((np.arange(W) * LIDAR_SIZE[1] / W).astype(int), 0, LIDAR_SIZE[1] - 1)
         out = low[np.ix_(up_r, up_c)]  # nearest-neighbour upsampling, as apps do
-        bad = _out_of_range(z, LIDAR_RANGE) | (out <= 0)
-        valid = np.ones_like(valid)  # the low-resolution map fills small holes
+        bad = _out_of_range(z, LIDAR_RANGE) | (out <= 0)  # misses stay misses (no reading where nothing was hit)
     else:
         raise ValueError(f"unknown sensor {sensor!r}; known: {', '.join(SENSORS)}")
     out[bad | ~valid | (rng.random(z.shape) < DROPOUT)] = 0.0

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import click
 
+from ..config import MASK_MODES
+
 
 @click.group()
 def bench():
@@ -30,7 +32,7 @@ def _res(value: str, name: str) -> tuple[int, int]:
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1), help="worker processes")
 @click.option("--resolution", default="640x480", show_default=True, help="scene image size WxH (paper: 1920x1080)")
 @click.option("--object-resolution", default=256, show_default=True, type=click.IntRange(16), help="furniture view size (paper: 1024)")
-@click.option("--preset", default="hard", show_default=True, type=click.Choice(["hard", "f3d-v1"]),
+@click.option("--preset", default="hard", show_default=True, type=click.Choice(["hard", "f3d-v1"]),  # presets.PRESETS
               help="hard: sensor noise, hand-drawn masks, camera errors; f3d-v1: the first benchmark (exact depth, tight masks)")
 @click.option("--noise/--no-noise", default=False, show_default=True,
               help="f3d-v1 only: its depth noise model (grazing-angle holes, dropout)")
@@ -72,16 +74,17 @@ def show_cmd(case, out, dpi):
 @click.option("--timeout", "timeout_s", default=120.0, show_default=True, help="Per-case limit on the method call, seconds.")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0), help="Seed passed to every method call.")
 @click.option("--k", default=None, type=click.IntRange(1), help="Alternatives per placement (default: each method's).")
+@click.option("--mask", default=None, type=click.Choice(MASK_MODES), help="How M is read (default: the placer's).")
 @click.option("--weights", type=click.Path(dir_okay=False), envvar="GOPI_GEO_WEIGHTS",
               help="Trained ranker weights for the learned methods (env GOPI_GEO_WEIGHTS; default: the shipped ones).")
 @click.option("--limit", default=None, type=int, help="Only the first N cases of the split.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG curves.")
-def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights, limit, no_plots):
+def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights, mask, limit, no_plots):
     """Run METHODS on every case of SPLIT under DATA; write placements/, results.json, table.md, plots."""
     from ..bench.compare import CompareConfig, compare
 
     names = [m.strip() for m in methods.split(",") if m.strip()]
-    res = compare(data, split, names, out, CompareConfig(workers=workers, timeout_s=timeout_s, seed=seed, k=k, weights=weights,
+    res = compare(data, split, names, out, CompareConfig(workers=workers, timeout_s=timeout_s, seed=seed, k=k, weights=weights, mask=mask,
                                                            limit=limit),
                   plots=not no_plots)
     for m, s in res["summary"].items():

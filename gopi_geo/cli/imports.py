@@ -68,24 +68,28 @@ def _mask(mask, mask_png, width, height):
 
 
 def _furniture(category, furniture_dir, seed):
-    from ..categories import CATEGORIES
+    from ..categories import ALIASES, CATEGORIES, UNKNOWN, rule
     from ..errors import GopiInputError
 
+    if rule(category) is UNKNOWN:
+        raise GopiInputError("--category", f"unknown category {category!r}; known: {', '.join(CATEGORIES)} "
+                                           f"(and {', '.join(ALIASES)})")
     if furniture_dir is not None:
         from ..io import load_furniture
 
         prior = load_furniture(furniture_dir)
-        prov = {"source": "folder", "dir": str(furniture_dir), "category_in_folder": prior.category}
-        if prior.category != category:
-            prior = dataclasses.replace(prior, category=category)
+        prov = {"source": "folder", "dir": str(furniture_dir), "category_in_folder": prior.category,
+                "support_in_folder": prior.support}
+        # the category decides where it stands (a ceiling lamp hangs): the folder's support follows it
+        if prior.category != category or prior.support != rule(category).support:
+            prior = dataclasses.replace(prior, category=category, support=rule(category).support)
         return prior, prov
     import numpy as np
 
     from ..bench.generator import furniture_models
     from ..furniture import from_mesh
 
-    if category not in CATEGORIES:
-        raise GopiInputError("--category", f"unknown category {category!r}; known: {', '.join(CATEGORIES)}")
+    category = ALIASES.get(category, category)
     mesh = furniture_models.build(category, np.random.default_rng(seed)).to_trimesh()
     prior = from_mesh(mesh, category, furniture_models.SUPPORT[category], name=f"catalogue {category} seed {seed}")
     return prior, {"source": "benchmark catalogue (gopi_geo.bench.generator.furniture_models.build)", "seed": seed,
@@ -115,8 +119,9 @@ def _furniture(category, furniture_dir, seed):
               help="a furniture/ folder to use instead of a catalogue instance")
 @click.option("--out", required=True, type=click.Path(path_type=Path, file_okay=False), help="case folder to write")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0), help="catalogue instance, RANSAC")
+@click.option("--force", is_flag=True, help="write into a non-empty --out (its old case files are removed first)")
 def import_cmd(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for, extrinsics, pose, mask, mask_png,
-               category, furniture_dir, out, seed):
+               category, furniture_dir, out, seed, force):
     """Import one real RGB-D frame (RGB and DEPTH files) as a case folder --out."""
     from importlib.metadata import version
 
@@ -125,6 +130,9 @@ def import_cmd(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for, extr
     from ..io.importers import write_import_record
     from ..types import Camera, SceneObservation
 
+    if out.exists() and any(out.iterdir()):
+        if not force:  # old views/, reference.json or placement.json would survive and be read back
+            raise GopiInputError("--out", f"{out} is not empty (give --force to replace the case there)")
     frame = _frame(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for)
     H, W = frame.depth.shape
     M, mask_prov = _mask(mask, mask_png, W, H)
@@ -135,6 +143,12 @@ def import_cmd(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for, extr
         where = {"mask": "--mask" if mask is not None else str(mask_png), "depth": str(depth)}.get(exc.field, exc.field)
         raise GopiInputError(where, exc.problem) from None
     prior, fur_prov = _furniture(category, furniture_dir, seed)
+    if force and out.exists():
+        import shutil
+
+        for sub in ("scene", "furniture", "reference.json", "placement.json"):
+            p = out / sub
+            shutil.rmtree(p) if p.is_dir() else p.unlink(missing_ok=True)
     save_case(Case(scene, prior, out.name), out)
     prov = dict(frame.provenance, tool=f"gopi-geo {version('gopi-geo')} import", pose=pose_prov, mask=mask_prov,
                 furniture=dict(fur_prov, category=category, support=prior.support))

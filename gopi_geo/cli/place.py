@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from ..config import MASK_MODES, CandidateConfig
 from ..methods import available_methods
 
 
@@ -25,11 +26,9 @@ def _place_one(args):
     try:
         case = load_case(case_dir)
         t_load = time.perf_counter() - t0
-        config = None
-        if mask != "iou":
-            from ..config import CandidateConfig, PlacerConfig
+        from ..config import CandidateConfig, PlacerConfig
 
-            config = PlacerConfig(candidates=CandidateConfig(mask=mask))
+        config = PlacerConfig(candidates=CandidateConfig(mask=mask))
         pl = run_method(method, case.scene, case.furniture, seed=seed, k=k, config=config, weights=weights)
         pl.timing_s["load"] = t_load
         pl.timing_s["with_load"] = time.perf_counter() - t0
@@ -54,12 +53,12 @@ def _place_one(args):
               help="registered placement method")
 @click.option("--out-dir", type=click.Path(path_type=Path, file_okay=False), help="write DIR/<case-name>.json per case")
 @click.option("--out", type=click.Path(path_type=Path, dir_okay=False), help="output file for a single case")
-@click.option("--k", default=5, show_default=True, type=click.IntRange(1), help="alternatives to return")
+@click.option("--k", default=None, type=click.IntRange(1), help="alternatives to return (default: the method's, 5)")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0))
 @click.option("--weights", type=click.Path(path_type=Path, dir_okay=False), envvar="GOPI_GEO_WEIGHTS",
               help="trained ranker weights for a learned method (default: the shipped ones; "
                    "env GOPI_GEO_WEIGHTS)")
-@click.option("--mask", default="iou", show_default=True, type=click.Choice(["iou", "tight", "rough", "auto"]),
+@click.option("--mask", default=CandidateConfig().mask, show_default=True, type=click.Choice(MASK_MODES),
               help="how M was drawn: iou (the first wave's rule), tight, rough, auto (unknown); see docs/robustness.md")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1), help="processes")
 @click.option("--viz/--no-viz", default=False, help="also write a picture per case (.png next to the .json)")

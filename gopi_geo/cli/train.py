@@ -48,24 +48,37 @@ def _val_candidates(data: Path, n_val: int, cache: Path, seed: int, workers: int
 
 
 def _refuse_sealed(data: Path) -> None:
-    """A GopiInputError when ``data`` is a sealed test split (``bench.generator.presets.SEALED``): it is
-    run once per shipped model by `bench compare`, never trained or chosen on."""
+    """A GopiInputError when ``data`` is (or is inside) a sealed test split
+    (``bench.generator.presets.SEALED``): it is run once per shipped model by `bench compare`, never
+    trained or chosen on. Read from the manifest of ``data`` or of a folder above it, else from the
+    reference.json of a case found there."""
     import json
 
     from ..bench.generator.presets import SEALED, preset_of
     from ..errors import GopiInputError
 
-    man = Path(data) / "manifest.json"
-    if not man.is_file():
-        return
-    try:
-        m = json.loads(man.read_text())
-    except json.JSONDecodeError:
-        return
-    key = (preset_of(m.get("config", {})), m.get("seed"))
-    if key in SEALED:
-        raise GopiInputError("--data", f"{data} is the sealed test split (preset {key[0]}, seed {key[1]}): "
+    def refuse(preset, seed):
+        raise GopiInputError("--data", f"{data} is the sealed test split (preset {preset}, seed {seed}): "
                                        "it is never used for training or selection")
+
+    for folder in [Path(data), *Path(data).resolve().parents[:2]]:
+        man = folder / "manifest.json"
+        if man.is_file():
+            try:
+                m = json.loads(man.read_text())
+            except json.JSONDecodeError as e:
+                raise GopiInputError(str(man), f"not valid JSON: {e}") from None
+            if (preset_of(m.get("config", {})), m.get("seed")) in SEALED:
+                refuse(preset_of(m.get("config", {})), m.get("seed"))
+            return
+    sealed_seeds = {seed for preset, seed in SEALED if preset == "hard"}
+    for ref in list(Path(data).glob("*/reference.json"))[:1] + list(Path(data).glob("reference.json")):
+        try:
+            extra = json.loads(ref.read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        if extra.get("sensor") and extra.get("mask_model") == "rough" and extra.get("seed") in sealed_seeds:
+            refuse("hard", extra.get("seed"))
 
 
 # options that `train scorer` and `train blend` share

@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..categories import is_seat
-from ..config import PlacerConfig
+from ..config import MASK_MODES, PlacerConfig
 from ..errors import GopiInputError
 from ..geometry.bev import furniture_bearing
 from ..geometry.collision import FurnitureGeometry
@@ -22,7 +22,6 @@ from .fit import expected_object_rect, fit_points, mask_log_likelihood, rect_iou
 from .poses import axis_yaws, dedupe, local_grid, snap_to_axes, top_distinct, yaw_bins
 from .records import Candidates
 
-MASK_MODES = ("auto", "tight", "rough", "iou")
 # the 12 edges of the frustum volume between z_near and z_far, as corner index pairs: near corners
 # 0-3, far corners 4-7 (same order as Frustum.rays)
 _EDGES = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]

@@ -112,9 +112,9 @@ def mask_log_likelihood(rect: np.ndarray, mask_rect, image_size, prior: MaskPrio
     terms = {}
     for name, mean, sd, px in (("tight", prior.tight_mean, prior.tight_sd, prior.tight_px),
                                ("rough", prior.rough_mean, prior.rough_sd, prior.rough_px)):
-        s = np.sqrt(sd ** 2 + (prior.sd_px / ext) ** 2)
-        z = ((gaps - px) / ext - mean) / s
-        terms[name] = ((-0.5 * z ** 2 - np.log(s)) * seen).sum(1)
+        s_px = np.sqrt((sd * ext) ** 2 + prior.sd_px ** 2)  # a density over the gap in pixels
+        z = (gaps - px - mean * ext) / s_px
+        terms[name] = ((-0.5 * z ** 2 - np.log(s_px)) * seen).sum(1)
     if mask == "tight":
         ll = terms["tight"]
     elif mask == "rough":

@@ -166,6 +166,15 @@ class CandidateSet:
         """(N,) failed checks per candidate."""
         return self.desc.n_failed
 
+    def world_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """The candidates' t (N, 3), yaw (N,) in the caller's world: the scene analysis may have
+        levelled the reported gravity (``geom.level``), and everything here is in its levelled world."""
+        if not self.geom.level_deg:
+            return self.t, self.yaw
+        from ..geometry.level import unlevel_poses
+
+        return unlevel_poses(self.t, self.yaw, self.geom.level, self.geom.camera.center)
+
     @property
     def feasible(self) -> np.ndarray:
         """(N,) bool: every check passes."""

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry.level import unlevel_poses
 from ..types import Candidate, CandidateTrace, Placement, Pose
 from .records import CandidateSet
 
@@ -17,9 +16,7 @@ def make_placement(cs: CandidateSet, score: np.ndarray, keep: list, method: str,
     best = keep[0]
     feasible = cs.feasible
     g = cs.geom
-    t, yaw = cs.t, cs.yaw
-    if g.level_deg:
-        t, yaw = unlevel_poses(t, yaw, g.level, g.camera.center)
+    t, yaw = cs.world_poses()
     alts = [Candidate(Pose(t[i], yaw[i]), float(score[i]), cs.checks.to_json(i)) for i in keep[1:]]
     extra = {"n_candidates": int(cs.candidates.n_generated), "n_checked": int(len(cs.t)),
              "n_feasible": int(feasible.sum()), "room_yaw": float(g.room_yaw), "room_yaw_source": g.room_yaw_source,

@@ -86,7 +86,8 @@ def test_tilted_camera_keeps_the_pivot_and_tilts_up_by_at_most_max_deg():
         np.testing.assert_allclose(t.world_to_camera(pivot), cam.world_to_camera(pivot), atol=1e-9)
         R = t.R_world_from_camera @ cam.R_world_from_camera.T
         angle = np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
-        assert angle <= 2.0 + 1e-9 and abs(R[2, 2]) <= 1.0
+        assert angle <= 2.0 + 1e-9
+        assert R[2, 2] == pytest.approx(np.cos(np.radians(angle)), abs=1e-12)  # about a horizontal axis: a tilt
 
 
 def test_reported_intrinsics_are_off_by_at_most_the_limits():
@@ -95,3 +96,13 @@ def test_reported_intrinsics_are_off_by_at_most_the_limits():
     assert abs(r.fx / cam.fx - 1) <= 0.02 and r.fx / cam.fx == pytest.approx(r.fy / cam.fy)
     assert abs(r.cx - cam.cx) <= 3.0 and abs(r.cy - cam.cy) <= 3.0
     np.testing.assert_array_equal(r.T_world_from_camera, cam.T_world_from_camera)
+
+
+def test_generator_config_refuses_unknown_models():
+    from gopi_geo.bench.generator.generate import GeneratorConfig
+    from gopi_geo.errors import GopiInputError
+
+    with pytest.raises(GopiInputError, match="mask_model"):
+        GeneratorConfig(mask_model="loose")
+    with pytest.raises(GopiInputError, match="sensors"):
+        GeneratorConfig(sensors=("sonar",))

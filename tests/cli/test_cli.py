@@ -146,8 +146,10 @@ def test_training_and_selection_refuse_the_sealed_split(tmp_path):
                 ["train", "blend", "--data", data, "--out", tmp_path / "b"]):
         res = run(*cmd)
         assert res.exit_code == 2 and "sealed test split" in res.output, res.output
+    res = run("train", "blend", "--data", data / "val", "--out", tmp_path / "b3")  # its split folder, no manifest
+    assert res.exit_code == 2 and "sealed test split" in res.output, res.output
     other = tmp_path / "other"  # any other seed of the same preset is fine to select on
     run("bench", "make", "--preset", preset, "--seed", seed + 1, "--out", other, "--n-train", 0, "--n-val", 1,
         "--n-test", 0, "--resolution", "160x120", "--object-resolution", 32)
-    res = run("train", "blend", "--data", other, "--out", tmp_path / "b2")
-    assert "sealed" not in res.output
+    res = run("train", "blend", "--data", other, "--out", tmp_path / "b2", "--n-val", 1)
+    assert res.exit_code == 0 and "sealed" not in res.output, res.output

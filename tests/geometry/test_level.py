@@ -52,6 +52,26 @@ def test_a_tilted_report_is_levelled_and_poses_come_back_in_its_frame():
     R = rotation_to_z(np.array([0.02, -0.01, 1.0]) / np.linalg.norm([0.02, -0.01, 1.0]))
     t2, y2 = unlevel_poses((t - c) @ R.T + c, yaw, R, c)
     np.testing.assert_allclose(t2, t, atol=1e-12)
+    # a yaw found in the levelled world is the same heading, up to the small tilt (< 0.01 rad here)
+    np.testing.assert_allclose(y2, yaw, atol=0.01)
+    assert not np.allclose(y2, yaw, atol=1e-9) or np.allclose(R, np.eye(3))
+
+
+def test_placements_come_back_in_the_reported_world():
+    from gopi_geo import furniture
+    from gopi_geo.bench.boxroom import box_mesh
+    from gopi_geo.placer import Placer
+
+    room, true_cam, reported, scene = _scene(2.0, 1)
+    prior = furniture.from_mesh(box_mesh((0.4, 0.4, 0.4)), "cabinet", "floor", voxel_size=0.02)
+    pl = Placer().place(scene, prior, seed=0)
+    assert pl.extra["gravity_correction_deg"] > 0.6
+    # in the reported world the true floor is the plane through the tilt's pivot with the tilted
+    # normal: the returned pose stands on it (left in the levelled world, rotated about the camera
+    # 3 m away, it would be about 10 cm off)
+    R_err = reported.R_world_from_camera @ true_cam.R_world_from_camera.T
+    pivot = room.world_from_room.transform([1.0, 0.5, 0.0])
+    assert abs((R_err @ [0.0, 0.0, 1.0]) @ (pl.pose.t - pivot)) < 0.02
 
 
 def test_exact_gravity_is_kept():

@@ -267,3 +267,28 @@ def test_import_cli_errors_exit_2_naming_the_path_once(tmp_path):
     res = _run(tmp_path / "c.png", tmp_path / "d.png", "--depth-format", "mm", *base[:-4], "--category", "ufo",
                "--out", tmp_path / "o")
     assert res.exit_code == 2 and "error: --category" in res.output and not (tmp_path / "o").exists()
+
+
+def test_import_cli_category_decides_support_and_out_must_be_empty(tmp_path):
+    W, H = 96, 72
+    depth, _ = _render(np.array([[60.0, 0, 47.5], [0, 60.0, 35.5], [0, 0, 1]]), _camera_T(20.0, 0.0, 1.4), W, H,
+                       wall_y=5.0)
+    _png16(np.round(depth * 1000).astype(np.uint16), tmp_path / "d.png")
+    _rgb(tmp_path / "c.png", W, H)
+    base = [tmp_path / "c.png", tmp_path / "d.png", "--depth-format", "mm", "--K", "60,60,47.5,35.5",
+            "--mask", "30,10,60,40"]
+    assert _run(*base, "--category", "chair", "--out", tmp_path / "a").exit_code == 0
+    # a chair's furniture folder imported as a ceiling lamp hangs from the ceiling
+    res = _run(*base, "--category", "pendant_lamp", "--furniture", tmp_path / "a" / "furniture", "--out", tmp_path / "b")
+    assert res.exit_code == 0, res.output
+    f = load_case(tmp_path / "b").furniture
+    assert (f.category, f.support) == ("pendant_lamp", "ceiling")
+    res = _run(*base, "--category", "ufo", "--furniture", tmp_path / "a" / "furniture", "--out", tmp_path / "c")
+    assert res.exit_code == 2 and "error: --category" in res.output
+    # an old case in --out is never mixed with the new one
+    res = _run(*base, "--category", "nightstand", "--out", tmp_path / "a")
+    assert res.exit_code == 2 and "not empty" in res.output
+    (tmp_path / "a" / "reference.json").write_text("{}")
+    res = _run(*base, "--category", "nightstand", "--out", tmp_path / "a", "--force")
+    assert res.exit_code == 0 and not (tmp_path / "a" / "reference.json").exists()
+    assert load_case(tmp_path / "a").furniture.category == "nightstand"

@@ -18,16 +18,20 @@ def test_likelihood_of_known_margins():
     M = (100, 100, 199, 199)
     R = np.array([[105, 105, 194, 194]])  # 5 px gaps on a 90 px rectangle: pad 0.0556 per side
     z = (5 / 90 - 0.05) / 0.02
-    want_tight = 4 * (-0.5 * z ** 2 - np.log(0.02))
+    want_tight = 4 * (-0.5 * z ** 2 - np.log(0.02 * 90))  # a density over gaps in pixels
     assert mask_log_likelihood(R, M, (640, 480), p, "tight")[0] == pytest.approx(want_tight)
     zr = (5 / 90 - 0.15) / 0.1
-    assert mask_log_likelihood(R, M, (640, 480), p, "rough")[0] == pytest.approx(4 * (-0.5 * zr ** 2 - np.log(0.1)))
+    want_rough = 4 * (-0.5 * zr ** 2 - np.log(0.1 * 90))
+    assert mask_log_likelihood(R, M, (640, 480), p, "rough")[0] == pytest.approx(want_rough)
     auto = mask_log_likelihood(R, M, (640, 480), p, "auto")[0]
-    assert auto == pytest.approx(np.logaddexp(np.log(0.5) + want_tight, np.log(0.5) + 4 * (-0.5 * zr ** 2 - np.log(0.1))))
+    assert auto == pytest.approx(np.logaddexp(np.log(0.5) + want_tight, np.log(0.5) + want_rough))
+    # a density over pixels: the same margins around a rectangle twice as large are not more likely
+    R2, M2 = np.array([[110, 110, 289, 289]]), (100, 100, 299, 299)  # 10 px gaps on 180 px: the same pad
+    assert mask_log_likelihood(R2, M2, (640, 480), p, "tight")[0] == pytest.approx(want_tight - 4 * np.log(2))
     # a side on the image border tells nothing: only three sides count
     Mb = (0, 100, 199, 199)
     z0 = (5 / 90 - 0.05) / 0.02
-    assert mask_log_likelihood(R, Mb, (640, 480), p, "tight")[0] == pytest.approx(3 * (-0.5 * z0 ** 2 - np.log(0.02)))
+    assert mask_log_likelihood(R, Mb, (640, 480), p, "tight")[0] == pytest.approx(3 * (-0.5 * z0 ** 2 - np.log(1.8)))
     assert mask_log_likelihood(np.array([[-1, -1, -2, -2]]), M, (640, 480), p, "auto")[0] == -np.inf
 
 

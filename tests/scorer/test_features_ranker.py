@@ -98,7 +98,10 @@ def test_old_ranker_json_loads_the_old_descriptor_columns(tmp_path, backed):
     cs = _candidate_set(scene, prior, np.array([ref.t]), np.array([ref.yaw]))
     old = FeatureConfig(k=16, descriptors=DESCRIPTORS_V1)
     X, P = candidate_features(cs, old)
-    assert X.shape[1] == len(feature_names()) - 3  # without the seat descriptors
+    # the first rankers' 26 columns, whatever descriptors were added since (seat ones, mask_fit)
+    assert len(DESCRIPTORS_V1) == 26 and DESCRIPTORS_V1[:2] == ("fit_iou", "overflow")
+    assert DESCRIPTORS_V1[-3:] == ("n_failed", "cam_dist", "support_gap")
+    assert X.shape[1] == 26 + 4 + 17  # descriptors, size and height, category one-hot
     m = CandidateScorer(hidden=8, epochs=1, seed=0).fit(np.repeat(X, 2, 0), np.repeat(P, 2, 0), np.zeros(2, int),
                                                          np.array([0.0, 1.0]))
     LearnedRanker(m, old).save(tmp_path / "r.pt")
