@@ -153,3 +153,11 @@ def test_training_and_selection_refuse_the_sealed_split(tmp_path):
         "--n-test", 0, "--resolution", "160x120", "--object-resolution", 32)
     res = run("train", "blend", "--data", other, "--out", tmp_path / "b2", "--n-val", 1)
     assert res.exit_code == 0 and "sealed" not in res.output, res.output
+
+
+def test_bench_make_offers_every_preset():
+    from gopi_geo.bench.generator.presets import DEFAULT_PRESET, PRESETS
+    from gopi_geo.cli.bench import make_cmd
+
+    opt = next(p for p in make_cmd.params if p.name == "preset")
+    assert set(opt.type.choices) == set(PRESETS) and opt.default == DEFAULT_PRESET
