@@ -36,3 +36,11 @@ def pose_points(points: np.ndarray, t: np.ndarray, yaw: np.ndarray) -> np.ndarra
     out[..., 1] = y + t[:, 1:2]
     out[..., 2] = P[:, 2] + t[:, 2:3]
     return out
+
+
+def axis_rotation(axis: np.ndarray, sin_a: float, cos_a: float) -> np.ndarray:
+    """(3, 3) rotation about the unit ``axis`` (3,) by the angle with sine ``sin_a`` and cosine ``cos_a``
+    (Rodrigues' formula)."""
+    k = np.asarray(axis, dtype=np.float64)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + sin_a * K + (1 - cos_a) * (K @ K)

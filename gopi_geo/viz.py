@@ -112,15 +112,20 @@ def plot_placement(scene, furniture, placement, path, dpi: int = 100) -> Path:
     trace = placement.trace
     if trace is not None and trace.geometry is not None:
         g = trace.geometry
+
+        def back(P):  # the analysis' levelled world -> the caller's, where the scene points are drawn
+            P = np.atleast_2d(P)
+            return (P - g.camera.center) @ g.level + g.camera.center
+
         for w in g.walls:
-            seg = w.segment_xy()
+            seg = back(np.c_[w.segment_xy(), np.full(2, g.camera.center[2])])
             ax.plot(seg[:, 0], seg[:, 1], color="tab:red", lw=2.5)
         fr = g.frustum
         for z in (fr.z_near, fr.z_far):
-            c4 = fr.corners(z)
+            c4 = back(fr.corners(z))
             ax.plot(*np.vstack([c4, c4[:1]])[:, :2].T, color="tab:orange", lw=0.8, ls="--")
         for r in fr.rays:
-            seg = np.stack([fr.center + fr.z_near * r, fr.center + fr.z_far * r])
+            seg = back(np.stack([fr.center + fr.z_near * r, fr.center + fr.z_far * r]))
             ax.plot(seg[:, 0], seg[:, 1], color="tab:orange", lw=0.8, ls="--")
     if trace is not None:
         sc = ax.scatter(trace.t[:, 0], trace.t[:, 1], c=trace.score, cmap="viridis", s=10, zorder=3)

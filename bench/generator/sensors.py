@@ -10,6 +10,7 @@ import numpy as np
 from scipy import ndimage
 
 from gopi_geo.camera import Camera
+from gopi_geo.transforms import axis_rotation
 
 SENSORS = ("kinect_v1", "kinect_v2", "realsense", "phone_lidar")
 
@@ -110,8 +111,7 @@ def tilted_camera(camera: Camera, pivot: np.ndarray, max_deg: float, rng: np.ran
     a = rng.uniform(0, 2 * np.pi)
     axis = np.array([np.cos(a), np.sin(a), 0.0])
     ang = np.radians(rng.uniform(0, max_deg))
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    R = np.eye(3) + np.sin(ang) * K + (1 - np.cos(ang)) * (K @ K)
+    R = axis_rotation(axis, np.sin(ang), np.cos(ang))
     T = np.eye(4)
     T[:3, :3] = R
     T[:3, 3] = pivot - R @ pivot

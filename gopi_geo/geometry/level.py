@@ -12,6 +12,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..config import LevelConfig
+from ..transforms import axis_rotation
 
 
 def direction_grid(max_deg: float, step_deg: float, center=(0.0, 0.0, 1.0)) -> np.ndarray:
@@ -60,9 +61,7 @@ def rotation_to_z(up: np.ndarray) -> np.ndarray:
     s, c = np.linalg.norm(axis), float(u[2])
     if s < 1e-12:
         return np.eye(3)
-    k = axis / s
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + s * K + (1 - c) * (K @ K)
+    return axis_rotation(axis / s, s, c)
 
 
 def level_camera(camera: Camera, R: np.ndarray) -> Camera:
