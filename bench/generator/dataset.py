@@ -78,6 +78,11 @@ def _work(args):
     return write_scene(*args)
 
 
+def config_json(cfg: GeneratorConfig) -> dict:
+    """The generator settings as the manifest stores them (JSON types: lists, nested dicts), threads aside."""
+    return json.loads(json.dumps({k: v for k, v in asdict(cfg).items() if k != "nthreads"}))
+
+
 def make_dataset(out, n_train: int, n_val: int, n_test: int, seed: int = 0, workers: int = 1,
                  cfg: GeneratorConfig = GeneratorConfig(), progress: bool = True) -> dict:
     """Generate (or finish) a dataset under ``out``; returns the manifest (also written to out/manifest.json)."""
@@ -87,7 +92,7 @@ def make_dataset(out, n_train: int, n_val: int, n_test: int, seed: int = 0, work
     plans = {s: plan_split(seed, s, n) for s, n in counts.items()}
     manifest = {
         "generator": "gopi_geo.bench.generator", "generator_version": __version__, "seed": seed,
-        "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items() if k != "nthreads"},
+        "config": config_json(cfg),
         "splits": {s: [case_name(s, i) for i in range(n)] for s, n in counts.items()},
         "scenes": {s: [{"scene_id": f"{s}_{j:06d}", "cases": [case_name(s, i0 + v) for v in range(k)]} for j, i0, k in plans[s]]
                    for s in SPLITS},
@@ -97,8 +102,7 @@ def make_dataset(out, n_train: int, n_val: int, n_test: int, seed: int = 0, work
     if mpath.exists():
         old = json.loads(mpath.read_text())
         # settings added since an old manifest was written read as their (behaviour-preserving) defaults
-        old_cfg = {**{k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(GeneratorConfig()).items()
-                      if k != "nthreads"}, **old.get("config", {})}
+        old_cfg = {**config_json(GeneratorConfig()), **old.get("config", {})}
         if old.get("seed") != seed or old_cfg != manifest["config"] or old.get("generator_version") != __version__:
             from gopi_geo.errors import GopiInputError
 

@@ -19,6 +19,7 @@ from gopi_geo.types import Camera, FurniturePrior, FurnitureView, Pose, SceneObs
 from . import __version__
 from . import furniture_models as fm
 from . import sensors
+from .sensors import SensorModels
 from .layout import Layout, furnish
 from .mesh import Mesh, concat
 from .render import Renderer
@@ -50,6 +51,10 @@ class GeneratorConfig:
     # what real captures and users add (all off by default: the f3d-v1 preset; see presets.py)
     sensors: tuple = ()                       # depth sensor models drawn per case (sensors.SENSORS); () = exact
     mask_model: str = "tight"                 # "tight": pad_range on every side; "rough": hand-drawn (sensors.rough_rect)
+    rough_pad: tuple = (0.0, 0.3)             # rough: each side's padding, share of the box side ...
+    rough_tight_p: float = 0.25               # ... a quarter of the masks cut into the object on one side ...
+    rough_tight: tuple = (0.02, 0.06)         # ... by this share
+    sensor_models: SensorModels = field(default_factory=SensorModels)  # the sensors' parameters
     principal_point_offset: float = 0.0       # true cx, cy off the image centre by up to this share of the size
     gravity_error_deg: float = 0.0            # reported camera pose tilted by up to this (about the target's contact)
     focal_error: float = 0.0                  # reported focal length off by up to this share
@@ -250,7 +255,8 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
         pu, pv = (u1 - u0 + 1), (v1 - v0 + 1)
         pad = rng.uniform(*cfg.pad_range, 4)
         if cfg.mask_model == "rough":
-            u0, v0, u1, v1 = sensors.rough_rect((u0, v0, u1, v1), (cfg.width, cfg.height), rng_real)
+            u0, v0, u1, v1 = sensors.rough_rect((u0, v0, u1, v1), (cfg.width, cfg.height), rng_real, cfg.rough_pad,
+                                                cfg.rough_tight_p, cfg.rough_tight)
         else:
             u0 = int(max(0, np.floor(u0 - pad[0] * pu - 1)))
             u1 = int(min(cfg.width - 1, np.ceil(u1 + pad[1] * pu + 1)))
@@ -264,7 +270,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
         d = _noisy(depth, inc, rng) if cfg.noise else depth
         sensor = str(rng_real.choice(cfg.sensors)) if cfg.sensors else ("noise" if cfg.noise else "exact")
         if cfg.sensors:
-            d = sensors.sensor_depth(depth, inc, sensor, rng_real)
+            d = sensors.sensor_depth(depth, inc, sensor, rng_real, cfg.sensor_models)
         reported = cam
         if cfg.gravity_error_deg:
             reported = sensors.tilted_camera(reported, W.poses[k].t, cfg.gravity_error_deg, rng_real)

@@ -33,11 +33,11 @@ def preset_config(name: str, **overrides) -> GeneratorConfig:
 
 def preset_of(config: dict) -> str | None:
     """The name of the preset whose settings (resolution aside) a manifest's ``config`` dict has, or None."""
-    from dataclasses import asdict
+    from .dataset import config_json
 
-    skip = {"width", "height", "object_resolution", "with_mesh", "nthreads", "noise"}
+    skip = {"width", "height", "object_resolution", "with_mesh", "noise"}
     for name, cfg in PRESETS.items():
-        want = {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items() if k not in skip}
+        want = {k: v for k, v in config_json(cfg).items() if k not in skip}
         if all(config.get(k, v) == v for k, v in want.items()):
             return name
     return None

@@ -18,7 +18,7 @@ def test_kinect_v1_quantises_disparity_and_drops_edges_and_range():
     d[:5] = 6.0      # beyond the 4.5 m range
     out = S.sensor_depth(d, inc, "kinect_v1", np.random.default_rng(0))
     ok = out[10:, :60][out[10:, :60] > 0]
-    steps = S.KINECT1_FB / ok  # every reading is FB / integer
+    steps = S.SensorModels().kinect1_fb / ok  # every reading is FB / integer
     np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)
     assert np.all(out[:5] == 0) and np.all(out[10:, 62:66] == 0)  # out of range, the edge's shadow
     assert 0.002 < np.std(ok) < 0.02 and abs(np.mean(ok) - 2.0) < 0.01
@@ -64,7 +64,7 @@ def test_rough_rect_pads_each_side_on_its_own_and_sometimes_cuts_in():
     box = (100, 80, 199, 179)  # 100 x 100 px
     pads, tight = [], 0
     for _ in range(400):
-        u0, v0, u1, v1 = S.rough_rect(box, (640, 480), rng)
+        u0, v0, u1, v1 = S.rough_rect(box, (640, 480), rng, (0.0, 0.3), 0.25, (0.02, 0.06))
         p = np.array([100 - u0, u1 - 199, 80 - v0, v1 - 179]) / 100.0
         pads.append(p)
         tight += bool((p < 0).any())
@@ -72,7 +72,7 @@ def test_rough_rect_pads_each_side_on_its_own_and_sometimes_cuts_in():
     assert P.max() <= 0.31 and P.min() >= -0.07
     assert 0.18 < tight / 400 < 0.32  # a quarter too tight on one side
     assert np.std(P[:, 0] - P[:, 1]) > 0.05  # sides padded independently: M is offset
-    clipped = np.array([S.rough_rect((0, 0, 60, 40), (64, 48), rng) for _ in range(50)])
+    clipped = np.array([S.rough_rect((0, 0, 60, 40), (64, 48), rng, (0.0, 0.3), 0.25, (0.02, 0.06)) for _ in range(50)])
     assert clipped.min() >= 0 and clipped[:, 2].max() <= 63 and clipped[:, 3].max() <= 47  # inside the image
     assert np.mean(clipped[:, 2] == 63) > 0.5  # a pad beyond the border is cut there
 
