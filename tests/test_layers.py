@@ -9,6 +9,7 @@ PACKAGES = {"gopi_geo": ROOT / "gopi_geo", "gopi_geo.scorer": ROOT / "scorer", "
 # layer of each module prefix (the longest matching prefix wins); higher layers may import lower ones
 LAYERS = [
     ("gopi_geo.cli", 6), ("gopi_geo.bench", 5), ("gopi_geo.scorer", 4), ("gopi_geo.api", 3), ("gopi_geo.methods", 3),
+    ("gopi_geo.capture", 3),
     ("gopi_geo.placer", 2), ("gopi_geo.viz", 2), ("gopi_geo.export", 2), ("gopi_geo.geometry", 1), ("gopi_geo", 0),
 ]
 

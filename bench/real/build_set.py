@@ -2,20 +2,19 @@
 
     python bench/real/build_set.py --raw data/real_raw --out data/real
 
-Each frame becomes data/real/<name>/ (a case folder with scene/import.json). The importer runs as
-the command a user runs (a subprocess), so this script stays below the CLI layer. The raw files come
-from public repositories (see docs/real_captures.md) and are not committed.
+Each frame becomes data/real/<name>/ (a case folder with scene/import.json), through the same library
+functions as `gopi-geo import` (``gopi_geo.io.importers`` to read, ``gopi_geo.capture`` for the pose
+and the writing, the benchmark catalogue for the furniture). The raw files come from public
+repositories (see docs/real_captures.md) and are not committed.
 """
 from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 SPEC = Path(__file__).with_name("spec.json")
-CLI = "from gopi_geo.cli import main; main()"  # the `gopi-geo` entry point, in this interpreter
 
 
 def _annotation_K(raw: Path, frame: dict) -> str:
@@ -28,24 +27,41 @@ def _annotation_K(raw: Path, frame: dict) -> str:
     raise SystemExit(f"{frame['name']}: no entry for {rgb_name} in {frame['K_annotation']}")
 
 
-def import_args(raw: Path, out: Path, frame: dict, seed: int) -> list[str]:
-    """The `gopi-geo import` arguments of one spec entry."""
-    args = ["import", str(raw / frame["rgb"]), str(raw / frame["depth"]), "--depth-format", frame["format"],
-            "--mask", ",".join(str(v) for v in frame["mask"]), "--category", frame["category"],
-            "--out", str(out / frame["name"]), "--seed", str(seed)]
-    if "intrinsics" in frame:
-        args += ["--intrinsics", str(raw / frame["intrinsics"])]
-    elif "K" in frame:
-        args += ["--K", ",".join(str(v) for v in frame["K"])]
-    elif "K_annotation" in frame:
-        args += ["--K", _annotation_K(raw, frame)]
-    else:
-        args += ["--hfov", str(frame["hfov"])]
-    if "extrinsics" in frame:
-        args += ["--extrinsics", str(raw / frame["extrinsics"])]
-    if "pose" in frame:
-        args += ["--pose", str(raw / frame["pose"])]
-    return args
+def import_frame(raw: Path, out: Path, frame: dict, seed: int) -> Path:
+    """Import one spec entry as the case out/<name>; returns its folder."""
+    from importlib.metadata import version
+
+    import numpy as np
+
+    from gopi_geo.bench.generator import furniture_models
+    from gopi_geo.camera import Camera
+    from gopi_geo.capture import capture_pose, write_capture
+    from gopi_geo.furniture import from_mesh
+    from gopi_geo.io.importers import intrinsics_from_values, mask_from_rect, read_frame
+    from gopi_geo.types import SceneObservation
+
+    K = None
+    if "K" in frame or "K_annotation" in frame:
+        vals = frame["K"] if "K" in frame else [float(v) for v in _annotation_K(raw, frame).split(",")]
+        K = intrinsics_from_values(*vals, name="K")
+    f = read_frame(raw / frame["rgb"], raw / frame["depth"], frame["format"], K=K,
+                   intrinsics_path=raw / frame["intrinsics"] if "intrinsics" in frame else None,
+                   hfov_deg=frame.get("hfov"), k_for="auto")
+    H, W = f.depth.shape
+    M = mask_from_rect([int(v) for v in frame["mask"]], W, H)
+    T, pose_prov = capture_pose(f, raw / frame["extrinsics"] if "extrinsics" in frame else None,
+                                raw / frame["pose"] if "pose" in frame else None, seed)
+    case_dir = out / frame["name"]
+    scene = SceneObservation(f.rgb, f.depth, M, Camera(f.K, T, W, H), name=case_dir.name)
+    cat = frame["category"]
+    mesh = furniture_models.build(cat, np.random.default_rng(seed)).to_trimesh()
+    prior = from_mesh(mesh, cat, furniture_models.SUPPORT[cat], name=f"catalogue {cat} seed {seed}")
+    prov = dict(f.provenance, tool=f"gopi-geo {version('gopi-geo')} bench/real/build_set.py", pose=pose_prov,
+                mask={"source": "rectangle (inclusive pixels)", "rect": [int(v) for v in frame["mask"]]},
+                furniture={"source": "benchmark catalogue (gopi_geo.bench.generator.furniture_models.build)",
+                           "seed": seed, "category": cat, "support": prior.support,
+                           "size_m": [round(float(v), 4) for v in prior.size]})
+    return write_capture(case_dir, scene, prior, prov, force=True)
 
 
 def main(argv=None) -> int:
@@ -66,10 +82,14 @@ def main(argv=None) -> int:
             print(f"{frame['name']}: raw {', '.join(missing)} missing under {a.raw} (see docs/real_captures.md)")
             failed += 1
             continue
-        res = subprocess.run([sys.executable, "-c", CLI, *import_args(a.raw, a.out, frame, a.seed)],
-                             capture_output=True, text=True, check=False)
-        print((res.stdout + res.stderr).strip())
-        failed += res.returncode != 0
+        from gopi_geo.errors import GopiInputError
+
+        try:
+            case_dir = import_frame(a.raw, a.out, frame, a.seed)
+            print(f"imported {frame['name']} -> {case_dir}")
+        except GopiInputError as exc:
+            print(f"{frame['name']}: error: {exc}")
+            failed += 1
     print(f"{len(frames) - failed} of {len(frames)} frames imported into {a.out}")
     return 1 if failed else 0
 

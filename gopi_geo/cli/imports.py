@@ -1,58 +1,22 @@
 """`gopi-geo import`: one real RGB-D capture -> a case folder (scene/, furniture/, scene/import.json).
 
-The camera pose comes from SUN RGB-D extrinsics (--extrinsics), a camera-to-world pose file
-(--pose), or, with neither, from the depth (``geometry.gravity``: the largest up-facing plane,
-camera roughly upright). Without --furniture the furniture is a new instance of --category from the
-benchmark's procedural catalogue. Everything assumed is written to scene/import.json.
+A thin layer over ``gopi_geo.capture`` (pose, furniture folder, writing) and ``gopi_geo.io.importers``
+(reading). Without --furniture the furniture is a new instance of --category from the benchmark's
+procedural catalogue (the only reason this needs the CLI layer, which may import gopi_geo.bench).
 """
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import click
 
 from ..io.importers import DEPTH_FORMATS
 
-SOURCE_EXTRINSICS = "sunrgbd_extrinsics"
-SOURCE_POSE = "pose_file"
-SOURCE_SCENE = "scene_gravity"
-POSE_NOTE = ("world frame taken as given, its z as up: 7-Scenes poses are NOT gravity-aligned (their world is "
-             "a camera frame), TUM mocap worlds need not be either; see scene_up_angle_deg")
-
-
 def _frame(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for):
     from ..io.importers import intrinsics_from_values, parse_numbers, read_frame
 
     K = None if k_values is None else intrinsics_from_values(*parse_numbers(k_values, 4, "--K"), name="--K")
     return read_frame(rgb, depth, depth_format, K=K, intrinsics_path=intrinsics, hfov_deg=hfov, k_for=k_for)
-
-
-def _pose(frame, extrinsics, pose, seed):
-    """(T_world_from_camera (4, 4), provenance) from the chosen source; the other sources are compared
-    with the up seen in the depth (scene_up_angle_deg) as a check."""
-    from ..errors import GopiInputError
-    from ..geometry.gravity import angle_deg, estimate_gravity
-    from ..io.importers import pose_from_sunrgbd, read_pose, read_sunrgbd_extrinsics
-
-    if extrinsics is not None and pose is not None:
-        raise GopiInputError("--pose", "give at most one of --extrinsics and --pose")
-    est = estimate_gravity(frame.depth, frame.K, seed=seed)
-    if extrinsics is None and pose is None:
-        return est.T_world_from_camera, est.provenance
-    if extrinsics is not None:
-        Rtilt, prov = read_sunrgbd_extrinsics(extrinsics)
-        T = pose_from_sunrgbd(Rtilt)
-        prov.update(source=SOURCE_EXTRINSICS, Rtilt=Rtilt.tolist(),
-                    math="R_world_from_camera = Rtilt @ [[1,0,0],[0,0,1],[0,-1,0]] (OpenCV -> x right, y forward, "
-                         "z up, then the annotated tilt); camera at the world origin (no position in the file)")
-    else:
-        T, prov = read_pose(pose)
-        prov.update(source=SOURCE_POSE, note=POSE_NOTE)
-    up_cam = T[:3, :3].T @ [0.0, 0.0, 1.0]
-    prov["scene_up_angle_deg"] = round(angle_deg(up_cam, est.up_camera), 3)
-    prov["scene_up_method"] = est.provenance["method"]
-    return T, prov
 
 
 def _mask(mask, mask_png, width, height):
@@ -68,22 +32,15 @@ def _mask(mask, mask_png, width, height):
 
 
 def _furniture(category, furniture_dir, seed):
+    from ..capture import furniture_from_folder
     from ..categories import ALIASES, CATEGORIES, UNKNOWN, rule
     from ..errors import GopiInputError
 
+    if furniture_dir is not None:
+        return furniture_from_folder(category, furniture_dir)
     if rule(category) is UNKNOWN:
         raise GopiInputError("--category", f"unknown category {category!r}; known: {', '.join(CATEGORIES)} "
                                            f"(and {', '.join(ALIASES)})")
-    if furniture_dir is not None:
-        from ..io import load_furniture
-
-        prior = load_furniture(furniture_dir)
-        prov = {"source": "folder", "dir": str(furniture_dir), "category_in_folder": prior.category,
-                "support_in_folder": prior.support}
-        # the category decides where it stands (a ceiling lamp hangs): the folder's support follows it
-        if prior.category != category or prior.support != rule(category).support:
-            prior = dataclasses.replace(prior, category=category, support=rule(category).support)
-        return prior, prov
     import numpy as np
 
     from ..bench.generator import furniture_models
@@ -125,33 +82,24 @@ def import_cmd(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for, extr
     """Import one real RGB-D frame (RGB and DEPTH files) as a case folder --out."""
     from importlib.metadata import version
 
+    from ..capture import capture_pose, write_capture
     from ..errors import GopiInputError
-    from ..io import Case, save_case
-    from ..io.importers import write_import_record
     from ..types import Camera, SceneObservation
 
-    if out.exists() and any(out.iterdir()):
-        if not force:  # old views/, reference.json or placement.json would survive and be read back
-            raise GopiInputError("--out", f"{out} is not empty (give --force to replace the case there)")
+    if out.exists() and any(out.iterdir()) and not force:  # checked before the work, and again when writing
+        raise GopiInputError("--out", f"{out} is not empty (give --force to replace the case there)")
     frame = _frame(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for)
     H, W = frame.depth.shape
     M, mask_prov = _mask(mask, mask_png, W, H)
-    T, pose_prov = _pose(frame, extrinsics, pose, seed)
+    T, pose_prov = capture_pose(frame, extrinsics, pose, seed)
     try:
         scene = SceneObservation(frame.rgb, frame.depth, M, Camera(frame.K, T, W, H), name=out.name)
     except GopiInputError as exc:
         where = {"mask": "--mask" if mask is not None else str(mask_png), "depth": str(depth)}.get(exc.field, exc.field)
         raise GopiInputError(where, exc.problem) from None
     prior, fur_prov = _furniture(category, furniture_dir, seed)
-    if force and out.exists():
-        import shutil
-
-        for sub in ("scene", "furniture", "reference.json", "placement.json"):
-            p = out / sub
-            shutil.rmtree(p) if p.is_dir() else p.unlink(missing_ok=True)
-    save_case(Case(scene, prior, out.name), out)
     prov = dict(frame.provenance, tool=f"gopi-geo {version('gopi-geo')} import", pose=pose_prov, mask=mask_prov,
                 furniture=dict(fur_prov, category=category, support=prior.support))
-    write_import_record(out, prov)
+    write_capture(out, scene, prior, prov, force)
     click.echo(f"imported {rgb.name} -> {out} ({W}x{H}, pose: {pose_prov['source']}, "
                f"intrinsics: {frame.provenance['intrinsics']['source']}, {category})")
