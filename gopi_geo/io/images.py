@@ -11,7 +11,8 @@ from ..errors import GopiInputError
 _DEPTH_MODES = ("I;16", "I;16B", "I;16L", "I;16N")
 
 
-def _open(path) -> Image.Image:
+def open_image(path) -> Image.Image:
+    """The decoded Pillow image at ``path``; GopiInputError naming it when missing or unreadable."""
     path = Path(path)
     if not path.is_file():
         raise GopiInputError(str(path), "file is missing")
@@ -25,7 +26,7 @@ def _open(path) -> Image.Image:
 
 def read_rgb(path) -> np.ndarray:
     """Read an image as (H, W, 3) uint8 RGB (grey and RGBA are converted)."""
-    im = _open(path)
+    im = open_image(path)
     if im.mode not in ("RGB", "RGBA", "L", "P"):
         raise GopiInputError(str(path), f"expected an 8-bit RGB image, got mode {im.mode}")
     return np.asarray(im.convert("RGB"), dtype=np.uint8).copy()
@@ -33,7 +34,7 @@ def read_rgb(path) -> np.ndarray:
 
 def read_mask(path) -> np.ndarray:
     """Read a mask image as (H, W) bool: nonzero (any channel) = True."""
-    a = np.asarray(_open(path))
+    a = np.asarray(open_image(path))
     return (a.reshape(a.shape[0], a.shape[1], -1) != 0).any(-1)
 
 
@@ -44,19 +45,25 @@ def read_depth(path) -> np.ndarray:
     """
     path = Path(path)
     if path.suffix == ".npy":
-        if not path.is_file():
-            raise GopiInputError(str(path), "file is missing")
-        try:
-            a = np.load(path, allow_pickle=False)
-        except (OSError, ValueError, EOFError) as exc:
-            raise GopiInputError(str(path), f"unreadable or truncated .npy ({exc})") from None
-        if a.ndim != 2 or not np.issubdtype(a.dtype, np.floating):
-            raise GopiInputError(str(path), f"expected a 2-D float array of metres, got {a.dtype} {a.shape}")
-        return a.astype(np.float32)
-    im = _open(path)
+        return read_depth_npy(path)
+    im = open_image(path)
     if im.mode not in _DEPTH_MODES:
         raise GopiInputError(str(path), f"depth PNG must be 16-bit (uint16 millimetres), got mode {im.mode}")
     return np.asarray(im, dtype=np.uint16).astype(np.float32) / 1000.0
+
+
+def read_depth_npy(path) -> np.ndarray:
+    """Read a (H, W) float .npy of metres as float32; GopiInputError naming the file otherwise."""
+    path = Path(path)
+    if not path.is_file():
+        raise GopiInputError(str(path), "file is missing")
+    try:
+        a = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise GopiInputError(str(path), f"unreadable or truncated .npy ({exc})") from None
+    if a.ndim != 2 or not np.issubdtype(a.dtype, np.floating):
+        raise GopiInputError(str(path), f"expected a 2-D float array of metres, got {a.dtype} {a.shape}")
+    return a.astype(np.float32)
 
 
 def write_rgb(rgb: np.ndarray, path) -> None:

@@ -21,11 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
 
 from ..camera import as_array, check_intrinsics
 from ..errors import GopiInputError
-from .images import read_mask, read_rgb
+from .images import open_image, read_depth_npy, read_mask, read_rgb
 from .jsonio import read_json, write_json
 
 DEPTH_FORMATS = ("mm", "tum", "sunrgbd", "arkit", "npy")
@@ -114,22 +113,9 @@ def check_depth_format(depth_format: str) -> str:
 def read_raw_depth(path, depth_format: str) -> np.ndarray:
     """The stored depth of ``path``: (H, W) uint16 for PNG formats, float32 for "npy"."""
     check_depth_format(depth_format)
-    path = Path(path)
-    if not path.is_file():
-        raise GopiInputError(str(path), "file is missing")
     if depth_format == "npy":
-        try:
-            a = np.load(path, allow_pickle=False)
-        except (OSError, ValueError, EOFError) as exc:
-            raise GopiInputError(str(path), f"unreadable or truncated .npy ({exc})") from None
-        if a.ndim != 2 or not np.issubdtype(a.dtype, np.floating):
-            raise GopiInputError(str(path), f"expected a 2-D float array of metres, got {a.dtype} {a.shape}")
-        return a.astype(np.float32)
-    try:
-        im = Image.open(path)
-        im.load()
-    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
-        raise GopiInputError(str(path), f"unreadable or truncated image ({exc})") from None
+        return read_depth_npy(path)
+    im = open_image(path)
     if not im.mode.startswith("I;16") and im.mode != "I":
         raise GopiInputError(str(path), f"depth format {depth_format!r} needs a 16-bit PNG, got mode {im.mode}")
     a = np.asarray(im)
