@@ -91,6 +91,13 @@ _plain_yaw_option = click.option("--plain-yaw-weight", default=0.1, show_default
                                  help="label share (per radian) of the yaw error that ignores the object's symmetry")
 
 
+def _val_options(f):
+    """--n-val, --workers, --seed and --plain-yaw-weight: what every command choosing on val takes."""
+    for opt in (_plain_yaw_option, _seed_option, _workers_option, _n_val_option):
+        f = opt(f)
+    return f
+
+
 @train.command("scorer")
 @_data_option
 @click.option("--out", default=Path("runs/scorer"), show_default=True, type=click.Path(path_type=Path))
@@ -152,10 +159,7 @@ def _model_scores(ranker, data, base):
 @_data_option
 @click.option("--out", default=Path("runs/blend"), show_default=True, type=click.Path(path_type=Path, file_okay=False),
               help="folder for the re-blended copies (each ranker's weights and .json) and report.json")
-@_n_val_option
-@_workers_option
-@_seed_option
-@_plain_yaw_option
+@_val_options
 def train_blend_cmd(rankers, data, out, n_val, workers, seed, plain_yaw_weight):
     """Re-choose the heuristic blend of RANKERS (default: the shipped scorer.pt and gb_ranker.pkl) on
     DATA's val split, no retraining: each model's scores and the geo heuristic, both standardised per
@@ -193,10 +197,7 @@ def train_blend_cmd(rankers, data, out, n_val, workers, seed, plain_yaw_weight):
 @click.option("--data", "datas", multiple=True, required=True, type=click.Path(path_type=Path, exists=True),
               help="benchmark folder whose val split is used (repeat for several)")
 @click.option("--out", default=Path("runs/select"), show_default=True, type=click.Path(path_type=Path))
-@_n_val_option
-@_workers_option
-@_seed_option
-@_plain_yaw_option
+@_val_options
 def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight):
     """Compare trained RANKERS (scorer.pt / gb_ranker.pkl files, each with its own heuristic blend) on
     the val splits of one or more benchmarks: Trans@0.3 m / Yaw@10 deg / YawSym@10 deg of the picks per
@@ -237,10 +238,7 @@ def train_select_cmd(rankers, datas, out, n_val, workers, seed, plain_yaw_weight
 @_data_option
 @click.option("--out", default=Path("runs/ensemble/scorer.pt"), show_default=True, type=click.Path(path_type=Path),
               help="the ensemble's weights file (its .json is written beside it)")
-@_n_val_option
-@_workers_option
-@_seed_option
-@_plain_yaw_option
+@_val_options
 def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weight):
     """Average trained MEMBERS (scorer.pt / gb_ranker.pkl files; their scores standardised within each
     case) into one ranker and choose its heuristic blend on DATA's val split, as `train scorer`
