@@ -20,9 +20,10 @@ import numpy as np
 from ..camera import Camera, check_intrinsics
 from ..config import GravityConfig, SupportConfig
 from ..errors import GopiInputError
-from .planes import fit_plane_lsq, horizontal_planes, ransac_plane
+from .planes import fit_plane_lsq, fit_support_planes, ransac_plane
 from .pointcloud import backproject_valid, pixel_normals
 
+FLOOR_SOURCES = {"ransac": "lowest_plane", "lowest_points": "lowest_points"}  # names in import.json
 IMAGE_UP = np.array([0.0, -1.0, 0.0])  # the image's up direction in camera coordinates (OpenCV y down)
 # camera (x right, y down, z forward) -> a frame whose +z is IMAGE_UP: ransac_plane's "horizontal" test
 _UPRIGHT_FROM_CV = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -75,15 +76,12 @@ def _up_plane(P: np.ndarray, rng, cfg: GravityConfig):
 
 
 def _floor(h: np.ndarray, cfg: SupportConfig) -> tuple[float | None, str, int]:
-    """Floor height (camera at 0) among point heights h (N,) along up: the lowest plane below the camera."""
-    below = h[h < -cfg.camera_band]
-    need = max(cfg.min_inliers, int(cfg.min_inlier_frac * len(h)))
-    planes = horizontal_planes(below, cfg.threshold, need, cfg.bin_size, cfg.prominence)
-    if planes:
-        return planes[0][0], "lowest_plane", planes[0][1]
-    if len(below) >= cfg.min_points_fallback:
-        return float(np.percentile(below, cfg.lowest_percentile)), "lowest_points", 0
-    return None, "default_camera_height", 0
+    """Floor height (camera at 0) among point heights h (N,) along up: ``fit_support_planes``' floor
+    (the lowest plane below the camera), None when nothing below it is seen."""
+    sp = fit_support_planes(np.c_[np.zeros((len(h), 2)), h], np.zeros(3), cfg)
+    if sp.floor_source == "camera_height":
+        return None, "default_camera_height", 0
+    return float(-sp.floor[3] / sp.floor[2]), FLOOR_SOURCES[sp.floor_source], sp.floor_inliers
 
 
 def estimate_gravity(depth: np.ndarray, K: np.ndarray, config: GravityConfig = GravityConfig(),
