@@ -11,6 +11,9 @@ import numpy as np
 
 from .errors import GopiInputError
 
+# OpenCV camera axes (x right, y down, z forward) -> x right, y forward, z up (a level camera's upright frame)
+UPRIGHT_FROM_OPENCV = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
 
 def as_array(value, name: str, shape: tuple, dtype=np.float64) -> np.ndarray:
     """Convert ``value`` to a finite array of ``shape`` (None = any size) or raise GopiInputError."""

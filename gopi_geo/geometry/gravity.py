@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..camera import Camera, check_intrinsics
+from ..camera import UPRIGHT_FROM_OPENCV, Camera, check_intrinsics
 from ..config import GravityConfig, SupportConfig
 from ..errors import GopiInputError
 from .planes import fit_plane_lsq, fit_support_planes, ransac_plane
@@ -25,8 +25,6 @@ from .pointcloud import backproject_valid, pixel_normals
 
 FLOOR_SOURCES = {"ransac": "lowest_plane", "lowest_points": "lowest_points"}  # names in import.json
 IMAGE_UP = np.array([0.0, -1.0, 0.0])  # the image's up direction in camera coordinates (OpenCV y down)
-# camera (x right, y down, z forward) -> a frame whose +z is IMAGE_UP: ransac_plane's "horizontal" test
-_UPRIGHT_FROM_CV = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,11 +61,11 @@ def pose_from_up(up_camera: np.ndarray, camera_height: float) -> np.ndarray:
 
 def _up_plane(P: np.ndarray, rng, cfg: GravityConfig):
     """Up (3,) from the largest plane of up-facing camera points P (N, 3), oriented toward the camera."""
-    plane, inl = ransac_plane(P @ _UPRIGHT_FROM_CV.T, rng, threshold=cfg.threshold, n_hyp=cfg.n_hyp,
+    plane, inl = ransac_plane(P @ UPRIGHT_FROM_OPENCV.T, rng, threshold=cfg.threshold, n_hyp=cfg.n_hyp,
                               n_score=cfg.n_score, kind="horizontal", max_tilt_deg=cfg.max_tilt_deg)
     if plane is None or inl.sum() < cfg.min_plane_points:
         return None, 0
-    n = _UPRIGHT_FROM_CV.T @ plane[:3]
+    n = UPRIGHT_FROM_OPENCV.T @ plane[:3]
     if plane[3] < 0:  # the camera (origin) on the normal's side
         n = -n
     if angle_deg(n, IMAGE_UP) > cfg.max_tilt_deg:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..camera import as_array, check_intrinsics
+from ..camera import UPRIGHT_FROM_OPENCV, as_array, check_intrinsics
 from ..errors import GopiInputError
 from .images import open_image, read_depth_npy, read_mask, read_rgb
 from .jsonio import read_json, write_json
@@ -38,7 +38,7 @@ WORD_MASK = 0xFFFF
 ASPECT_TOL = 0.01  # relative difference of RGB and depth aspect ratios allowed when upsampling
 ROTATION_TOL = 1e-2  # max |R^T R - I| of a pose file's rotation (text files hold rounded numbers)
 # SUN RGB-D's axes (x right, y forward, z up) from OpenCV camera axes (x right, y down, z forward)
-SUN_FROM_CV = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+SUN_FROM_CV = UPRIGHT_FROM_OPENCV
 IMPORT_RECORD = "import.json"  # written next to the case's scene files
 _DEPTH_DECODING = {
     "mm": "metres = value / 1000",
