@@ -18,7 +18,8 @@ from ..geometry.collision import FurnitureGeometry
 from ..geometry.frustum import Frustum
 from ..geometry.scene import SceneGeometry
 from ..transforms import wrap_angle
-from .fit import expected_object_rect, fit_points, mask_log_likelihood, rect_iou, support_heights, visible_rects
+from .fit import (expected_object_rect, fit_points, inner_sides, mask_log_likelihood, rect_iou, support_heights,
+                  visible_rects)
 from .poses import axis_yaws, dedupe, local_grid, snap_to_axes, top_distinct, yaw_bins
 from .records import Candidates
 
@@ -214,12 +215,6 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
     ll = score[pick]
     finite = np.isfinite(ll)
     top = ll[finite].max() if finite.any() else 0.0
-    n_sides = max(int(np.sum(_seen_sides(geom))), 1)
+    n_sides = max(int(np.sum(inner_sides(geom.frustum_rect, image))), 1)
     mask_fit = np.where(finite, np.exp((np.where(finite, ll, top) - top) / n_sides), 0.0)
     return Candidates(T[pick], wrap_angle(Y[pick]), fit_iou[pick], int(n_generated), bool(free_z), mask_fit)
-
-
-def _seen_sides(geom: SceneGeometry) -> np.ndarray:
-    """(4,) bool: M's sides not on the image border (left, top, right, bottom)."""
-    u0, v0, u1, v1 = geom.frustum_rect
-    return np.array([u0 > 0, v0 > 0, u1 < geom.camera.width - 1, v1 < geom.camera.height - 1])

@@ -47,17 +47,25 @@ def fit_points(furn: FurnitureGeometry, n: int, rng: np.random.Generator) -> np.
     return P[np.concatenate([hv, np.sort(extra)])]
 
 
+def inner_sides(mask_rect, image_size) -> np.ndarray:
+    """(4,) bool: M's sides (left, top, right, bottom) not on the image border. A side on the border
+    was cut there, so it says nothing about how the user drew it."""
+    u0, v0, u1, v1 = mask_rect
+    W, H = image_size
+    return np.array([u0 > 0, v0 > 0, u1 < W - 1, v1 < H - 1])
+
+
 def expected_object_rect(mask_rect, padding: float, padding_px: float, camera: Camera) -> np.ndarray:
     """Where the object's visible rectangle is expected inside M's rectangle (u0, v0, u1, v1) (4,)
     int64: users draw M with a slight margin, so each side is moved in by ``padding`` times the
     object's extent plus ``padding_px`` pixels; sides on the image border stay (an open mask is cut
     by the border)."""
     u0, v0, u1, v1 = (float(x) for x in mask_rect)
-    W, H = camera.width, camera.height
     du = ((u1 - u0) - 2 * padding_px) * padding / (1 + 2 * padding) + padding_px
     dv = ((v1 - v0) - 2 * padding_px) * padding / (1 + 2 * padding) + padding_px
-    r = np.array([u0 + (du if u0 > 0 else 0), v0 + (dv if v0 > 0 else 0),
-                  u1 - (du if u1 < W - 1 else 0), v1 - (dv if v1 < H - 1 else 0)])
+    left, top, right, bottom = inner_sides((u0, v0, u1, v1), (camera.width, camera.height))
+    r = np.array([u0 + (du if left else 0), v0 + (dv if top else 0), u1 - (du if right else 0),
+                  v1 - (dv if bottom else 0)])
     return np.round(r).astype(np.int64)
 
 
@@ -108,7 +116,7 @@ def mask_log_likelihood(rect: np.ndarray, mask_rect, image_size, prior: MaskPrio
     h = np.maximum(R[:, 3] - R[:, 1] + 1, 1.0)
     gaps = np.stack([R[:, 0] - u0, R[:, 1] - v0, u1 - R[:, 2], v1 - R[:, 3]], 1)  # left, top, right, bottom
     ext = np.stack([w, h, w, h], 1)
-    seen = np.array([u0 > 0, v0 > 0, u1 < W - 1, v1 < H - 1], float)  # sides cut by the border tell nothing
+    seen = inner_sides(mask_rect, image_size).astype(float)
     terms = {}
     for name, mean, sd, px in (("tight", prior.tight_mean, prior.tight_sd, prior.tight_px),
                                ("rough", prior.rough_mean, prior.rough_sd, prior.rough_px)):
