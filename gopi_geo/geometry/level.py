@@ -54,6 +54,20 @@ def estimate_up(points: np.ndarray, rng: np.random.Generator, config: LevelConfi
     return D[k], float(F[k] / max(F[-1], 1.0) - 1.0)
 
 
+def levelling(points: np.ndarray, rng: np.random.Generator, config: LevelConfig = LevelConfig()):
+    """Whether and how to level a scene of (N, 3) points: (R (3, 3) rotation to apply about the camera
+    centre, its angle in degrees, a note for ``fallbacks`` or None). The reported gravity is kept
+    (identity, 0) unless the scene is ``min_gain`` flatter along an up ``min_correction_deg`` to
+    ``max_correction_deg`` off; an estimate beyond that is noted and not applied."""
+    up, gain = estimate_up(points, rng, config)
+    angle = float(np.degrees(np.arccos(np.clip(up[2], -1.0, 1.0))))
+    if gain < config.min_gain or angle < config.min_correction_deg:
+        return np.eye(3), 0.0, None  # the reported gravity explains the scene about as well
+    if angle > config.max_correction_deg:
+        return np.eye(3), 0.0, f"gravity:kept_reported (the scene says {angle:.1f} deg off)"
+    return rotation_to_z(up), angle, f"gravity:levelled_{angle:.1f}deg"
+
+
 def rotation_to_z(up: np.ndarray) -> np.ndarray:
     """(3, 3) rotation taking the unit vector ``up`` (3,) to +z by the shortest arc."""
     u = np.asarray(up, dtype=np.float64)

@@ -18,7 +18,7 @@ from ..types import SceneObservation
 from .bev import BEVMap, bev_map
 from .collision import OccupancyGrid, occupancy_grid
 from .frustum import Frustum, insertion_frustum
-from .level import estimate_up, level_camera, rotation_to_z
+from .level import level_camera, levelling
 from .planes import SupportPlanes, fit_support_planes, plane_distance
 from .pointcloud import backproject_valid, pixel_normals
 from .projection import summed_area
@@ -117,20 +117,15 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
     tm["normals"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     fallbacks = []
-    R_level, level_deg = np.eye(3), 0.0
-    up, gain = estimate_up(P[sel], np.random.default_rng(seed), cfg.level)  # its own stream: the rest stays as before
-    angle = float(np.degrees(np.arccos(np.clip(up[2], -1.0, 1.0))))
-    if gain < cfg.level.min_gain:
-        pass  # the reported gravity explains the scene about as well: keep it
-    elif cfg.level.min_correction_deg <= angle <= cfg.level.max_correction_deg:
-        R_level, level_deg = rotation_to_z(up), angle
+    # its own random stream: the rest of the analysis stays seeded as before
+    R_level, level_deg, note = levelling(P[sel], np.random.default_rng(seed), cfg.level)
+    if level_deg:
         c = cam.center
         P = (P - c) @ R_level.T + c
         normals = normals @ R_level.T
         cam = level_camera(cam, R_level)
-        fallbacks.append(f"gravity:levelled_{angle:.1f}deg")
-    elif angle > cfg.level.max_correction_deg:
-        fallbacks.append(f"gravity:kept_reported (the scene says {angle:.1f} deg off)")
+    if note:
+        fallbacks.append(note)
     S = P[sel]
     tm["level"] = time.perf_counter() - t1
     t1 = time.perf_counter()
