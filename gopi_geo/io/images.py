@@ -52,15 +52,20 @@ def read_depth(path) -> np.ndarray:
     return np.asarray(im, dtype=np.uint16).astype(np.float32) / 1000.0
 
 
-def read_depth_npy(path) -> np.ndarray:
-    """Read a (H, W) float .npy of metres as float32; GopiInputError naming the file otherwise."""
+def load_npy(path) -> np.ndarray:
+    """The array in the .npy file ``path`` (no pickles); GopiInputError naming it when missing or unreadable."""
     path = Path(path)
     if not path.is_file():
         raise GopiInputError(str(path), "file is missing")
     try:
-        a = np.load(path, allow_pickle=False)
+        return np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as exc:
         raise GopiInputError(str(path), f"unreadable or truncated .npy ({exc})") from None
+
+
+def read_depth_npy(path) -> np.ndarray:
+    """Read a (H, W) float .npy of metres as float32; GopiInputError naming the file otherwise."""
+    a = load_npy(path)
     if a.ndim != 2 or not np.issubdtype(a.dtype, np.floating):
         raise GopiInputError(str(path), f"expected a 2-D float array of metres, got {a.dtype} {a.shape}")
     return a.astype(np.float32)

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..camera import UPRIGHT_FROM_OPENCV, as_array, check_intrinsics
 from ..errors import GopiInputError
-from .images import open_image, read_depth_npy, read_mask, read_rgb
+from .images import load_npy, open_image, read_depth_npy, read_mask, read_rgb
 from .jsonio import read_json, write_json
 
 DEPTH_FORMATS = ("mm", "tum", "sunrgbd", "arkit", "npy")
@@ -156,13 +156,7 @@ def _text_numbers(path: Path) -> np.ndarray:
 
 
 def _npy(path: Path, shape: tuple) -> np.ndarray:
-    if not path.is_file():
-        raise GopiInputError(str(path), "file is missing")
-    try:
-        a = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise GopiInputError(str(path), f"unreadable or truncated .npy ({exc})") from None
-    return as_array(a, str(path), shape)
+    return as_array(load_npy(path), str(path), shape)
 
 
 def read_intrinsics(path) -> tuple[np.ndarray, dict]:
