@@ -23,7 +23,8 @@ from .sensors import SensorModels
 from .layout import Layout, furnish
 from .mesh import Mesh, concat
 from .render import Renderer
-from .rooms import ROOM_TYPES, Room, room_mesh, sample_room
+from .mesh import MAT_FABRIC, MAT_PLAID, MAT_PLAIN, MAT_STRIPES, MAT_TILES, MAT_WOOD, with_materials
+from .rooms import FLOOR_STONES, ROOM_TYPES, Room, open_doorways, room_mesh, sample_room
 
 SPLITS = ("train", "val", "test")
 ANCHORS = {"bedroom": {"bed"}, "living_room": {"sofa"}, "dining_room": {"dining_table", "round_table"}, "study": {"desk"}}
@@ -59,6 +60,12 @@ class GeneratorConfig:
     gravity_error_deg: float = 0.0            # reported camera pose tilted by up to this (about the target's contact)
     focal_error: float = 0.0                  # reported focal length off by up to this share
     pp_error_px: float = 0.0                  # reported principal point off by up to this many pixels
+    # harder scene content (all off by default: f3d-v1; each draws from its own stream, see build_scene)
+    clutter: float = 0.0                      # clutter density (clutter.add_clutter): floor things, rugs, plants, tops, walls
+    textures: bool = False                    # tiled floors, striped wallpaper, wood grain, checked fabric, patterned rugs
+    open_door_p: float = 0.0                  # each door: an open doorway onto a neighbouring room (rooms.open_doorways)
+    reshape_p: float = 0.0                    # a room: one corner chamfered or one wall slanted (rooms.reshape)
+    angled: bool = False                      # more furniture off the room axes (layout.furnish)
     tries_per_view: int = 40
     nthreads: int = 0                          # open3d ray-casting threads (0 = all)
 
@@ -81,6 +88,31 @@ class SceneWorld:
     room_type: str
     attempt: int
     obj_renderers: dict = field(default_factory=dict)
+    clutter: list = field(default_factory=list)   # clutter.Clutter pieces (instance ids CLUTTER_ID + j)
+    no_target: set = field(default_factory=set)   # items with clutter on their top: never the target
+
+
+CLUTTER_ID = 10000  # clutter's instance ids start here (furniture: 0.., structure -1)
+# the streams of the hard preset's scene content: _rng(seed, split, scene, attempt, key)
+RNG_SHAPE, RNG_DOORS, RNG_CLUTTER, RNG_TEXTURE = 3000, 3100, 3200, 3300
+
+
+def _texture(room: Room, items, clutter, rng) -> None:
+    """Textured materials (the hard preset): 40% tiled floors, 35% striped wallpaper; per item, wood
+    grain on its wooden faces (60%) and checked fabric (30%)."""
+    if rng.random() < 0.4:
+        room.floor_material, room.floor_color = MAT_TILES, FLOOR_STONES[rng.integers(len(FLOOR_STONES))]
+    if rng.random() < 0.35:
+        room.wall_material = MAT_STRIPES
+    for it in items:
+        mat = it.mesh.materials.copy()
+        c = it.mesh.colors.astype(int)
+        if rng.random() < 0.6:
+            woody = (mat == MAT_PLAIN) & (c[:, 0] > c[:, 1] + 12) & (c[:, 1] > c[:, 2] + 8)
+            mat[woody] = MAT_WOOD
+        if rng.random() < 0.3:
+            mat[mat == MAT_FABRIC] = MAT_PLAID
+        it.mesh = with_materials(it.mesh, mat)
 
 
 def _rng(*keys) -> np.random.Generator:
@@ -91,8 +123,17 @@ def build_scene(seed: int, split: str, scene: int, attempt: int = 0, cfg: Genera
     sid = SPLITS.index(split)
     rng = _rng(seed, sid, scene, attempt, 0)
     room_type = ROOM_TYPES[int(rng.integers(len(ROOM_TYPES)))]
-    room = sample_room(rng, room_type)
-    L = furnish(room, rng)
+    room = sample_room(rng, room_type, _rng(seed, sid, scene, attempt, RNG_SHAPE) if cfg.reshape_p else None, cfg.reshape_p)
+    if cfg.open_door_p:
+        open_doorways(room, _rng(seed, sid, scene, attempt, RNG_DOORS), cfg.open_door_p, cfg.textures)
+    L = furnish(room, rng, cfg.angled)
+    clutter = []
+    if cfg.clutter:
+        from .clutter import add_clutter
+
+        clutter = add_clutter(L, _rng(seed, sid, scene, attempt, RNG_CLUTTER), cfg.clutter)
+    if cfg.textures:
+        _texture(room, L.items, clutter, _rng(seed, sid, scene, attempt, RNG_TEXTURE))
     R, t = room.R, room.t
     meshes = [room_mesh(room).transformed(R, t)]
     inst = [np.full(meshes[0].n_faces, -1, np.int32)]
@@ -103,8 +144,12 @@ def build_scene(seed: int, split: str, scene: int, attempt: int = 0, cfg: Genera
         m = it.mesh.transformed(p.matrix[:3, :3], p.t)
         meshes.append(m)
         inst.append(np.full(m.n_faces, k, np.int32))
+    for j, c in enumerate(clutter):
+        meshes.append(c.mesh.transformed(R, t))
+        inst.append(np.full(c.mesh.n_faces, CLUTTER_ID + j, np.int32))
     renderer = Renderer(concat(meshes), np.concatenate(inst), R, t, nthreads=cfg.nthreads)
-    return SceneWorld(room, L, poses, renderer, room_type, attempt)
+    return SceneWorld(room, L, poses, renderer, room_type, attempt, clutter=clutter,
+                      no_target={c.on for c in clutter if c.on is not None})
 
 
 def _look_camera(center, yaw, pitch, fx, cfg: GeneratorConfig, pp=(0.0, 0.0)) -> Camera:
@@ -225,12 +270,14 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
     rng = _rng(seed, sid, scene, W.attempt, 1000 + view)
     rng_real = _rng(seed, sid, scene, W.attempt, 2000 + view)  # the hard preset's draws, apart from the others
     items = W.layout.items
-    obstacles = unary_union([it.footprint(0.3) for it in items]) if items else None
+    obstacles = unary_union([it.footprint(0.3) for it in items] + [c.footprint(0.2) for c in W.clutter if c.kind in ("floor", "plant")]) \
+        if items else None
     region = W.room.shape.buffer(-0.35)
     if obstacles is not None:
         region = region.difference(obstacles)
     free = prep(region)
-    cand = [k for k in range(len(items)) if k not in used] or list(range(len(items)))
+    ok = [k for k in range(len(items)) if k not in W.no_target] or list(range(len(items)))
+    cand = [k for k in ok if k not in used] or ok
     npx = cfg.width * cfg.height
     for tries in range(cfg.tries_per_view):
         k = int(cand[rng.integers(len(cand))])
@@ -286,7 +333,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
         ref = Reference(
             pose=W.poses[k], floor_z=room.floor_z, ceiling_z=room.ceiling_z, room_polygon=room.world_polygon(),
             room_axis_yaw=float(wrap_angle(room.yaw + np.pi / 4) % (np.pi / 2) - np.pi / 4),
-            objects=[_box_json(W, j) for j in range(len(items)) if j != k],
+            objects=[_box_json(W, j) for j in range(len(items)) if j != k] + [_clutter_json(W, c) for c in W.clutter if c.kind != "rug"],
             source=f"gopi-geo procedural Front3D-Insertion-style generator v{__version__} (seed {seed}, {split} scene {scene}, view {view})",
             open_mask=open_mask,
             extra={"generator_version": __version__, "seed": int(seed), "split": split, "scene_id": f"{split}_{scene:06d}",
@@ -297,6 +344,8 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
                    "free_orientation": bool(it.free), "noise": bool(cfg.noise), "wall_thickness": float(room.wall_thickness),
 
                    "openings": [_opening_json(room, o) for o in room.openings]})
+        if W.clutter:
+            ref.extra["clutter"] = len(W.clutter)
         if reported is not cam or cfg.sensors or cfg.mask_model != "tight":  # f3d-v1 references stay as they were
             ref.extra.update({"sensor": sensor, "mask_model": cfg.mask_model,
                               "true_camera": {"K": cam.K.tolist(), "T_world_from_camera": cam.T_world_from_camera.tolist()}})
@@ -308,7 +357,18 @@ def _opening_json(room: Room, o) -> dict:
     p0, p1, nin = room.walls()[o.wall]
     d = (p1 - p0) / np.linalg.norm(p1 - p0)
     a, b = room.to_world_xy(p0 + d * o.s0), room.to_world_xy(p0 + d * o.s1)
-    return {"kind": o.kind, "p0": a.tolist(), "p1": b.tolist(), "z0": room.floor_z + o.z0, "z1": room.floor_z + o.z1}
+    out = {"kind": o.kind, "p0": a.tolist(), "p1": b.tolist(), "z0": room.floor_z + o.z0, "z1": room.floor_z + o.z1}
+    if not o.leaf:  # an open doorway (the hard preset); f3d-v1 references stay as they were
+        out["open"] = True
+    return out
+
+
+def _clutter_json(W: SceneWorld, c) -> dict:
+    """A clutter piece's oriented box in the world, like the furniture's (category clutter_<kind>)."""
+    room = W.room
+    centre = room.R @ np.array([c.x, c.y, c.z + c.size[2] / 2]) + room.t
+    return {"category": f"clutter_{c.kind}", "center": centre.tolist(), "size": np.asarray(c.size, float).tolist(),
+            "yaw": float(room.yaw + c.yaw)}
 
 
 def generate_scene(seed: int, split: str, scene: int, n_views: int, cfg: GeneratorConfig = GeneratorConfig(), max_attempts: int = 6):

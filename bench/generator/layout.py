@@ -56,8 +56,9 @@ class Item:
 class Layout:
     """Accumulates items, checking every new one against the room, the others and the keep-out zones."""
 
-    def __init__(self, room: Room, rng: np.random.Generator):
+    def __init__(self, room: Room, rng: np.random.Generator, angled: bool = False):
         self.room, self.rng = room, rng
+        self.angled = angled  # the hard preset: more items off the room axes (see ``furnish``)
         self.items: list[Item] = []
         self.inner = prep(room.shape.buffer(-GAP))
         self.zones: list[tuple[Polygon, float, int]] = []  # (polygon, max height allowed inside, exempt group)
@@ -147,6 +148,26 @@ class Layout:
                 return it
         return None
 
+    def in_corner(self, category: str, mesh: Mesh, group: int, tries: int = 6):
+        """Put ``mesh`` diagonally across a convex corner of the room, its back to the corner, facing
+        along the corner's bisector (45 degrees off both walls of a right-angled corner)."""
+        P = self.room.polygon
+        n = len(P)
+        convex = [i for i in range(n) if np.cross(P[i] - P[i - 1], P[(i + 1) % n] - P[i]) > 0]
+        sx, sy, _ = mesh.bounds[1] - mesh.bounds[0]
+        for _ in range(tries):
+            i = int(convex[self.rng.integers(len(convex))])
+            a = (P[i - 1] - P[i]) / np.linalg.norm(P[i - 1] - P[i])
+            b = (P[(i + 1) % n] - P[i]) / np.linalg.norm(P[(i + 1) % n] - P[i])
+            bis = (a + b) / np.linalg.norm(a + b)
+            half = np.arccos(np.clip(np.dot(a, bis), -1, 1))  # half the corner's interior angle
+            t = sy / 2 / np.tan(half) + 0.03 + sx / 2
+            c = P[i] + bis * t
+            it = Item(category, mesh, float(c[0]), float(c[1]), 0.0, float(np.arctan2(bis[1], bis[0])), group, True)
+            if self.add(it):
+                return it
+        return None
+
     def pendant(self, mesh: Mesh, x: float, y: float, group: int):
         h = mesh.bounds[1, 2] - mesh.bounds[0, 2]
         it = Item("ceiling_lamp", mesh, float(x), float(y), float(self.room.height - h), 0.0, group)
@@ -167,7 +188,7 @@ def _seat_around(L: Layout, table: Item, chair_cat: str, rng, g):
             m = fm.build(chair_cat, np.random.default_rng(style))  # matching chairs
             cs = m.bounds[1] - m.bounds[0]
             dy = (k - (n_side - 1) / 2) * (sy / n_side)
-            j, free = _jitter(rng, 0.25, 0.3)
+            j, free = _jitter(rng, 0.8, 0.45) if L.angled else _jitter(rng, 0.25, 0.3)  # angled: chairs pulled out and turned
             L.relative(table, chair_cat, m, side * (sx / 2 + cs[0] / 2 + rng.uniform(0.06, 0.18)), dy,
                        (np.pi if side > 0 else 0.0) + j, g, free)
     if sy > 1.5 or rng.random() < 0.5:
@@ -175,7 +196,8 @@ def _seat_around(L: Layout, table: Item, chair_cat: str, rng, g):
             if rng.random() < 0.6:
                 m = fm.build(chair_cat, np.random.default_rng(style))
                 cs = m.bounds[1] - m.bounds[0]
-                L.relative(table, chair_cat, m, 0.0, side * (sy / 2 + cs[0] / 2 + rng.uniform(0.06, 0.18)), -side * np.pi / 2, g)
+                j, free = _jitter(rng, 0.6, 0.4) if L.angled else (0.0, False)
+                L.relative(table, chair_cat, m, 0.0, side * (sy / 2 + cs[0] / 2 + rng.uniform(0.06, 0.18)), -side * np.pi / 2 + j, g, free)
 
 
 def _seat_round(L: Layout, table: Item, rng, g):
@@ -205,7 +227,7 @@ def _dining_group(L: Layout, rng, round_table: bool | None = None):
     for _ in range(20):
         m = fm.build(cat, rng)
         yaw = 0.0 if (x1 - x0) < (y1 - y0) else np.pi / 2  # long side along the long room axis
-        if rng.random() < 0.1:
+        if rng.random() < (0.3 if L.angled else 0.1):
             yaw = float(rng.uniform(-np.pi, np.pi))
         it = Item(cat, m, cx + rng.uniform(-0.4, 0.4), cy + rng.uniform(-0.4, 0.4), 0.0, yaw, g)
         if L.add(it):
@@ -248,12 +270,16 @@ def _wall_hit(L: Layout, x, y, yaw):
 
 def _sofa_group(L: Layout, rng):
     g = L.new_group()
-    sofa = L.against_wall("sofa", fm.build("sofa", rng), g, tries=60) if rng.random() < 0.85 else None
+    sofa = L.against_wall("sofa", fm.build("sofa", rng), g, tries=60) if rng.random() < (0.6 if L.angled else 0.85) else None
     if sofa is None:
         cx, cy, _ = _room_center(L)
         for _ in range(15):
-            it = Item("sofa", fm.build("sofa", rng), cx + rng.uniform(-1, 1), cy + rng.uniform(-1, 1), 0.0,
-                      float(rng.choice([0, np.pi / 2, np.pi, -np.pi / 2])), g)
+            m = fm.build("sofa", rng)
+            x, y = cx + rng.uniform(-1, 1), cy + rng.uniform(-1, 1)
+            a, free = float(rng.choice([0, np.pi / 2, np.pi, -np.pi / 2])), False
+            if L.angled and rng.random() < 0.7:  # angled: a free-standing seating group turned off the room axes
+                a, free = a + float(rng.uniform(-0.7, 0.7)), True
+            it = Item("sofa", m, x, y, 0.0, a, g, free)
             if L.add(it):
                 sofa = it
                 break
@@ -277,7 +303,7 @@ def _sofa_group(L: Layout, rng):
             if rng.random() < 0.4:
                 m = fm.build("armchair", rng)
                 a = m.bounds[1] - m.bounds[0]
-                j, free = _jitter(rng, 0.35, 0.45)
+                j, free = _jitter(rng, 0.85, 0.7) if L.angled else _jitter(rng, 0.35, 0.45)
                 dx = sofa.size[0] / 2 + 0.4 + table.size[0] / 2
                 L.relative(sofa, "armchair", m, dx, s * (table.size[1] / 2 + a[0] / 2 + rng.uniform(0.3, 0.5)), -s * np.pi / 2 + j, g, free)
     return sofa
@@ -291,14 +317,23 @@ def _desk_group(L: Layout, rng):
     cat = "office_chair" if rng.random() < 0.6 else "chair"
     m = fm.build(cat, rng)
     c = m.bounds[1] - m.bounds[0]
-    j, free = _jitter(rng, 0.4, 0.5)
+    j, free = _jitter(rng, 0.85, 0.8) if L.angled else _jitter(rng, 0.4, 0.5)
     L.relative(desk, cat, m, desk.size[0] / 2 + c[0] / 2 + rng.uniform(0.08, 0.3), rng.uniform(-0.15, 0.15), np.pi + j, g, free)
     return desk
+
+
+CORNER_P = {"armchair": 0.35, "chair": 0.3, "tv_stand": 0.3, "cabinet": 0.15, "dresser": 0.1}  # angled: diagonal across a corner
 
 
 def _single(L: Layout, cat: str, rng, free_p: float = 0.0):
     g = L.new_group()
     m = fm.build(cat, rng)
+    if L.angled and rng.random() < CORNER_P.get(cat, 0.0):
+        it = L.in_corner(cat, m, g)
+        if it is not None:
+            return it
+    if L.angled and cat in ("armchair", "chair"):
+        free_p = max(free_p, 0.7)
     if rng.random() < free_p:
         return L.free_standing(cat, m, g)
     return L.against_wall(cat, m, g)
@@ -309,9 +344,15 @@ def _ceiling_lamps(L: Layout, rng, n: int):
         L.pendant(fm.build("ceiling_lamp", rng), (x0 + x1) / 2 + rng.uniform(-0.3, 0.3), (y0 + y1) / 2 + rng.uniform(-0.3, 0.3), L.new_group())
 
 
-def furnish(room: Room, rng: np.random.Generator) -> Layout:
-    """Furnish ``room`` according to its room type. Returns the Layout (items in the local frame)."""
-    L = Layout(room, rng)
+def furnish(room: Room, rng: np.random.Generator, angled: bool = False) -> Layout:
+    """Furnish ``room`` according to its room type. Returns the Layout (items in the local frame).
+
+    ``angled`` (the hard preset) turns more items off the room axes: dining chairs pulled out and
+    turned (70%, up to 26 degrees), armchairs angled towards the coffee table (85%, up to 40), desk
+    chairs rotated (85%, up to 46), 30% of dining tables and most free-standing sofa groups at a
+    free yaw, and armchairs, TV stands, cabinets and dressers sometimes diagonal across a corner.
+    Off: the f3d-v1 layouts, draw for draw."""
+    L = Layout(room, rng, angled)
     t = room.room_type
     P = rng.random
     if t == "bedroom":
@@ -347,6 +388,9 @@ def furnish(room: Room, rng: np.random.Generator) -> Layout:
         if P() < 0.4: _single(L, "floor_lamp", rng, free_p=0.3)
         if P() < 0.2: _single(L, "sofa", rng)
         if P() < 0.2: _single(L, "wardrobe", rng)
+    if angled:  # an occasional chair or armchair standing free at an angle, or across a corner
+        for _ in range(int(rng.integers(1, 4))):
+            _single(L, "chair" if P() < 0.5 else "armchair", rng, free_p=0.7)
     if not any(it.category == "ceiling_lamp" for it in L.items) or P() < 0.3:
         if P() < 0.9:
             _ceiling_lamps(L, rng, 1 if len(room.rects) == 1 or P() < 0.5 else 2)

@@ -2,7 +2,9 @@
 
 A ``Mesh`` holds vertices (N, 3) float64 metres, faces (M, 3) int32 (counter-clockwise seen from
 outside, so normals point outwards) and per-face colours (M, 3) uint8, plus a per-face material id
-(M,) uint8 used by the renderer for simple textures (0 plain, 1 wood planks, 2 fabric grain).
+(M,) uint8 used by the renderer for simple textures (0 plain, 1 wood planks, 2 fabric grain, 3 glass;
+the hard preset's textured materials: 4 floor tiles, 5 striped wallpaper, 6 wood grain, 7 patterned
+rug, 8 checked fabric).
 Everything here is pure and vectorised; nothing modifies its inputs.
 """
 from __future__ import annotations
@@ -12,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 MAT_PLAIN, MAT_PLANKS, MAT_FABRIC, MAT_GLASS = 0, 1, 2, 3
+MAT_TILES, MAT_STRIPES, MAT_WOOD, MAT_RUG, MAT_PLAID = 4, 5, 6, 7, 8
 
 # unit cube corners (x, y, z in {-0.5, 0.5}) and its 12 outward-facing triangles
 _CUBE_V = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float64)
@@ -50,6 +53,12 @@ class Mesh:
 
         return trimesh.Trimesh(self.vertices.copy(), self.faces.copy(), face_colors=np.c_[self.colors, np.full(len(self.faces), 255, np.uint8)],
                                process=False)
+
+
+def with_materials(m: Mesh, materials) -> Mesh:
+    """The same mesh with per-face materials ``materials`` (M,) (or one id for all faces)."""
+    mat = np.broadcast_to(np.asarray(materials, np.uint8), (m.n_faces,)).copy()
+    return Mesh(m.vertices, m.faces, m.colors, mat)
 
 
 def concat(meshes) -> Mesh:

@@ -12,7 +12,7 @@ import open3d as o3d
 
 from gopi_geo.types import Camera
 
-from .mesh import MAT_FABRIC, MAT_GLASS, MAT_PLANKS, Mesh
+from .mesh import MAT_FABRIC, MAT_GLASS, MAT_PLAID, MAT_PLANKS, MAT_RUG, MAT_STRIPES, MAT_TILES, MAT_WOOD, Mesh
 
 _LIGHT = np.array([0.35, 0.25, 0.9]) / np.linalg.norm([0.35, 0.25, 0.9])
 
@@ -108,9 +108,51 @@ class Renderer:
             var = 0.82 + 0.22 * _hash(row, seg)
             gap = (loc[:, 1] / 0.14 - row) < 0.05
             k[pl] *= np.where(gap, 0.6, var).astype(np.float32)
+        if mat.max(initial=0) >= MAT_TILES:  # the hard preset's textures (absent from f3d-v1 scenes)
+            k = self._textures(origin, dirs, t, nrm, mat, k)
         k[mat == MAT_GLASS] = 1.05
         k[mat == MAT_FABRIC] *= 0.92
         k *= np.clip(1.08 - 0.03 * np.where(hit, t, 0.0), 0.75, 1.05).astype(np.float32)  # gentle distance falloff
         rgb = np.clip(base * (k[:, None] * 255.0), 0, 255)
         rgb[~hit] = 0
         return rgb.astype(np.uint8)
+
+    def _textures(self, origin, dirs, t, nrm, mat, k):
+        """Procedural patterns, a brightness factor per hit, from the hit point in the room frame:
+        floor tiles (0.5 m, grout, per-tile tone), striped wallpaper (along the wall), wood grain,
+        a rug's diamond pattern and checked fabric. Vectorised over the hits of each material."""
+        sel = np.flatnonzero(mat >= MAT_TILES)
+        P = (origin - self.tex_t).astype(np.float32) + t[sel, None] * dirs[sel]
+        loc = P @ self.tex_R.astype(np.float32)  # room-local x, y, z
+        m = mat[sel]
+        f = np.ones(len(sel), np.float32)
+        x, y, z = loc[:, 0], loc[:, 1], loc[:, 2]
+        w = m == MAT_TILES
+        if w.any():
+            gx, gy = x[w] / 0.5, y[w] / 0.5
+            ix, iy = np.floor(gx), np.floor(gy)
+            grout = (np.minimum(gx - ix, gy - iy) < 0.025) | (np.maximum(gx - ix, gy - iy) > 0.975)
+            speck = _hash(np.floor(x[w] / 0.03), np.floor(y[w] / 0.03))
+            f[w] = np.where(grout, 0.62, 0.8 + 0.25 * _hash(ix + 3.0, iy) + 0.06 * speck)
+        w = m == MAT_STRIPES
+        if w.any():
+            nl = nrm[sel[w]] @ self.tex_R.astype(np.float32)
+            s = x[w] * -nl[:, 1] + y[w] * nl[:, 0]  # along the wall
+            ph = (s / 0.18) % 1.0
+            f[w] = np.where(np.abs(ph - 0.5) < 0.03, 0.74, np.where(ph < 0.5, 1.0, 0.87))
+        w = m == MAT_WOOD
+        if w.any():
+            g = 31.0 * y[w] + 2.6 * np.sin(3.1 * x[w] + 5.3 * z[w]) + 1.4 * np.sin(11.0 * z[w] + 2.0 * x[w])
+            f[w] = 0.84 + 0.16 * (0.5 + 0.5 * np.sin(g)) ** 2 + 0.04 * np.sin(0.7 * g)
+        w = m == MAT_RUG
+        if w.any():
+            u, v = (x[w] / 0.22) % 1.0 - 0.5, (y[w] / 0.22) % 1.0 - 0.5
+            d = np.abs(u) + np.abs(v)
+            f[w] = np.where(d < 0.22, 0.62, np.where(d < 0.3, 1.08, np.where(np.abs(u) > 0.44, 0.8, 0.95)))
+        w = m == MAT_PLAID
+        if w.any():
+            a = ((x[w] / 0.11) % 1.0 < 0.3).astype(np.float32) + ((y[w] / 0.11) % 1.0 < 0.3) + ((z[w] / 0.11) % 1.0 < 0.3)
+            f[w] = 1.0 - 0.11 * a
+        k = k.copy()
+        k[sel] *= f
+        return k
