@@ -1,6 +1,7 @@
 """Measure the generator: cases per second, size on disk, histograms, open/closed ratio, tries.
 
     .venv/bin/python -m gopi_geo.bench.generator.perf_generator --n 300 --workers 2 --resolution 640x480
+    .venv/bin/python -m gopi_geo.bench.generator.perf_generator --preset hard --n 60 --workers 1
 Writes to runs/perf_generator_<res>/ (git-ignored) and prints the figures as Markdown.
 """
 from __future__ import annotations
@@ -15,7 +16,7 @@ import time
 from pathlib import Path
 
 from .dataset import make_dataset
-from .generate import GeneratorConfig
+from .presets import PRESETS, preset_config
 
 
 def main(argv=None):
@@ -25,13 +26,14 @@ def main(argv=None):
     ap.add_argument("--resolution", default="640x480")
     ap.add_argument("--object-resolution", type=int, default=256)
     ap.add_argument("--noise", action="store_true")
+    ap.add_argument("--preset", default="f3d-v1", choices=sorted(PRESETS))
     ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     w, h = (int(x) for x in a.resolution.split("x"))
     out = Path(a.out or f"runs/perf_generator_{a.resolution}")
     if out.exists():
         shutil.rmtree(out)
-    cfg = GeneratorConfig(width=w, height=h, object_resolution=a.object_resolution, noise=a.noise)
+    cfg = preset_config(a.preset, width=w, height=h, object_resolution=a.object_resolution, noise=a.noise)
     load0 = os.getloadavg()[0]
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
     t0 = time.time()
@@ -45,7 +47,7 @@ def main(argv=None):
     rooms = collections.Counter(r["room_type"] for r in refs)
     n_open = sum(r["open_mask"] for r in refs)
     tries = [r["camera_tries"] for r in refs]
-    print(f"## {len(refs)} cases at {a.resolution} (objects {a.object_resolution}px), {a.workers} workers, noise={a.noise}")
+    print(f"## {a.preset}: {len(refs)} cases at {a.resolution} (objects {a.object_resolution}px), {a.workers} workers, noise={a.noise}")
     print(f"- wall time {dt:.1f} s (including worker start-up) = {len(refs) / dt:.2f} cases/s; "
           f"18,203 cases would take {18203 / (len(refs) / dt) / 3600:.2f} h")
     print(f"- CPU time {cpu / len(refs):.3f} s per case (all processes) -> {a.workers / (cpu / len(refs)):.2f} cases/s on "
