@@ -158,18 +158,29 @@ class CheckConfig:
 # ----------------------------------------------------------------------------- placer stages
 @dataclass(frozen=True)
 class MaskPrior:
-    """How users draw M around the object's visible rectangle R: each side's gap (M's side minus R's,
-    in pixels) is pad * R's extent + px, pad ~ N(mean, sd) independently per side. ``placer.fit``
-    scores a pose by the likelihood of M's four gaps under the mixture of a careful and a quick way
-    of drawing, ``weight`` of the quick one under ``CandidateConfig.mask = "auto"``. A peaked density
-    (not a uniform) gives each case one best pose: the one whose margins are the most typical."""
+    """How users draw M around the object's visible rectangle R (gaps: M's side minus R's, in pixels,
+    left/top/right/bottom). ``placer.fit`` scores a pose by the likelihood of M's gaps under a careful
+    and a quick way of drawing (their mixture under ``CandidateConfig.mask = "auto"``, ``weight`` of
+    the quick one).
+
+    Careful: each gap is pad * R's extent + px, pad ~ N(tight_mean, tight_sd), independently per side.
+    Quick: each gap is pad * extent with pads of a few % too tight to 40 % loose, but the sides of one
+    box tend to be loose alike: per axis, the *difference* of two opposite gaps is N(0,
+    rough_centre_sd) x extent (M is centred on the object) and their *sum* is N(rough_sum_mean,
+    rough_sum_sd) x extent for a typical quick box, or anything in rough_sum_range x extent (flat,
+    Gaussian shoulders of rough_edge) with probability rough_any. So M's centre says where a loosely
+    masked object is and its size only refines that: a very loose M costs little. A side whose
+    opposite is on the image border has only its own gap (half the sum's densities)."""
 
     tight_mean: float = 0.05  # a mask drawn carefully: a few % of margin per side ...
     tight_sd: float = 0.02
     tight_px: float = 1.0  # ... plus a pixel
-    rough_mean: float = 0.14  # a quick box: anything up to about 30% per side, sometimes cutting in
-    rough_sd: float = 0.10
-    rough_px: float = 0.0
+    rough_centre_sd: float = 0.13  # sd of (opposite gaps' difference) / extent: two pads U(0, 0.3) give 0.12
+    rough_sum_mean: float = 0.28  # a typical quick box: about 14 % a side ...
+    rough_sum_sd: float = 0.14
+    rough_sum_range: tuple = (-0.1, 0.9)  # ... but anything from cutting in 5 % a side to 45 % loose ...
+    rough_any: float = 0.3  # ... with this probability
+    rough_edge: float = 0.04  # sd of the shoulders of the flat range, share of the extent
     sd_px: float = 1.5  # px of spread whatever the extent (the fit points' own rectangle is a pixel short)
     weight: float = 0.5  # prior share of quick masks under mask="auto"
 
@@ -212,6 +223,8 @@ class CandidateConfig:
     ceiling_step: float = 0.1  # m between ceiling heights tried
     ceiling_camera_clearance: float = 0.2  # m, an unseen ceiling is at least this far above the camera
     fit_chunk: int = 1024  # poses projected per batch (bounds the (chunk, points) arrays)
+    wall_push: float = 0.0  # m: a floor pose cutting a seen wall by up to this moves out of it (0: off)
+    wall_gap: float = 0.025  # m left between a moved pose's nearest corner and the wall
 
 
 @dataclass(frozen=True)

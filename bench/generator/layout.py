@@ -389,7 +389,7 @@ def furnish(room: Room, rng: np.random.Generator, angled: bool = False) -> Layou
         if P() < 0.2: _single(L, "sofa", rng)
         if P() < 0.2: _single(L, "wardrobe", rng)
     if angled:  # an occasional chair or armchair standing free at an angle, or across a corner
-        for _ in range(int(rng.integers(1, 4))):
+        for _ in range(int(rng.integers(0, 2))):  # 0-1: more would make a third of the targets chairs
             _single(L, "chair" if P() < 0.5 else "armchair", rng, free_p=0.7)
     if not any(it.category == "ceiling_lamp" for it in L.items) or P() < 0.3:
         if P() < 0.9:

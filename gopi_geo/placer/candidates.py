@@ -17,7 +17,7 @@ from ..geometry.bev import furniture_bearing
 from ..geometry.collision import FurnitureGeometry
 from ..geometry.frustum import Frustum
 from ..geometry.scene import SceneGeometry
-from ..transforms import wrap_angle
+from ..transforms import rotate_xy, wrap_angle
 from .fit import (expected_object_rect, fit_points, inner_sides, mask_log_likelihood, rect_iou, support_heights,
                   visible_rects)
 from .poses import axis_yaws, dedupe, local_grid, snap_to_axes, top_distinct, yaw_bins
@@ -125,6 +125,31 @@ def coarse_poses(geom: SceneGeometry, furn: FurnitureGeometry, config: PlacerCon
     return np.repeat(T, len(yaws), 0), np.tile(yaws, len(T)), free_z
 
 
+def wall_contact(walls: list, footprint: np.ndarray, t: np.ndarray, yaw: np.ndarray, extent_margin: float,
+                 gap: float, max_push: float) -> tuple[np.ndarray, np.ndarray]:
+    """Poses moved out of the walls they cut: a pose whose footprint corners lie less than ``gap``
+    metres in front of an observed wall (within its extent widened by ``extent_margin``), or behind
+    it by at most ``max_push - gap``, moves along the wall's normal until its nearest corner is
+    ``gap`` in front. Two passes over the walls, for corners. footprint (C, 2) object-frame xy
+    corners, t (N, 3), yaw (N,). Returns (t (N, 3), moved (N,) bool). World xy, metres."""
+    t = np.array(t, dtype=np.float64)
+    moved = np.zeros(len(t), bool)
+    if not walls or not len(t):
+        return t, moved
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    fx, fy = rotate_xy(footprint[:, 0], footprint[:, 1], c, s)  # (N, C) corner offsets in world xy
+    for _ in range(2):
+        for w in walls:
+            n = w.normal_xy
+            xy = np.stack([fx + t[:, :1], fy + t[:, 1:2]], -1)  # (N, C, 2)
+            d = np.where(w.spans(w.along(xy), extent_margin), w.distance_xy(xy), np.inf).min(1)
+            shift = np.where((d < gap) & (gap - d <= max_push), gap - d, 0.0)
+            hit = shift != 0
+            t[hit, :2] += shift[hit, None] * n
+            moved |= hit
+    return t, moved
+
+
 def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config: PlacerConfig,
              rng: np.random.Generator, fallbacks: list) -> Candidates:
     """The candidates that get the full checks: coarse grid, projection fit to M, ``refine_rounds``
@@ -197,6 +222,16 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
 
     if cfg.axis_snap > 0:  # furniture a few degrees off the room axes stands on them
         Y = snap_to_axes(Y, geom.room_yaw, cfg.axis_snap)
+    if cfg.wall_push > 0 and furn.support == "floor":
+        # a loose M fixes the depth only roughly: a pose a few cm into a wall seen beside M stands in
+        # front of it instead (the checks allow wall_tol of penetration, the truth has none)
+        (x0, y0), (x1, y1) = furn.bounds[0, :2], furn.bounds[1, :2]
+        corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+        T, moved = wall_contact(geom.walls, corners, T, Y, geom.wall_extent_margin, cfg.wall_gap, cfg.wall_push)
+        if moved.any():
+            T[moved] = on_support(T[moved])
+            score[moved] = fit(T[moved], Y[moved])
+            fit_iou[moved] = ious.pop()
     ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
     n_dir = 4 * (cfg.n_between_yaws + 1)
     share = -(-cfg.n_checked // n_dir)

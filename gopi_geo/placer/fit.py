@@ -104,30 +104,52 @@ def projection_fit(geom: SceneGeometry, pts: np.ndarray, t: np.ndarray, yaw: np.
     return rect_iou(visible_rects(geom, pts, t, yaw, eps, chunk), expected)
 
 
+def _flat_log_density(x: np.ndarray, lo: np.ndarray, hi: np.ndarray, edge: np.ndarray) -> np.ndarray:
+    """log of a density flat on [lo, hi] (in the units of x) with Gaussian shoulders of sd ``edge``."""
+    out = np.maximum(lo - x, 0) + np.maximum(x - hi, 0)
+    return -0.5 * (out / edge) ** 2 - np.log((hi - lo) + np.sqrt(2 * np.pi) * edge)
+
+
 def mask_log_likelihood(rect: np.ndarray, mask_rect, image_size, prior: MaskPrior, mask: str) -> np.ndarray:
-    """log p(M | visible rectangle) (N,) of rectangles (N, 4) for M's rectangle (4,): each side's gap
-    (M's side outside R's, px) as pad * R's extent + px, pad ~ N(mean, sd), under the tight and the
-    rough prior (``MaskPrior``), sides on the image border left out (M is cut there), summed over the
-    sides; ``mask`` "tight" | "rough" | "auto" (their mixture). An empty rectangle scores -inf."""
+    """log p(M | visible rectangle) (N,) of rectangles (N, 4) for M's rectangle (4,), a density over
+    M's gaps in pixels (``MaskPrior``): "tight" (each gap ~ N(mean, sd) x extent + px), "rough" (per
+    axis, opposite gaps' difference ~ N(0, centre_sd) x extent, their sum flat over a wide range) or
+    "auto" (their mixture). Sides on the image border are left out (M is cut there). An empty
+    rectangle scores -inf."""
     R = np.asarray(rect, np.float64)
     u0, v0, u1, v1 = (float(x) for x in mask_rect)
-    W, H = image_size
     w = np.maximum(R[:, 2] - R[:, 0] + 1, 1.0)
     h = np.maximum(R[:, 3] - R[:, 1] + 1, 1.0)
     gaps = np.stack([R[:, 0] - u0, R[:, 1] - v0, u1 - R[:, 2], v1 - R[:, 3]], 1)  # left, top, right, bottom
     ext = np.stack([w, h, w, h], 1)
-    seen = inner_sides(mask_rect, image_size).astype(float)
+    seen = inner_sides(mask_rect, image_size)
     terms = {}
-    for name, mean, sd, px in (("tight", prior.tight_mean, prior.tight_sd, prior.tight_px),
-                               ("rough", prior.rough_mean, prior.rough_sd, prior.rough_px)):
-        s_px = np.sqrt((sd * ext) ** 2 + prior.sd_px ** 2)  # a density over the gap in pixels
-        z = (gaps - px - mean * ext) / s_px
-        terms[name] = ((-0.5 * z ** 2 - np.log(s_px)) * seen).sum(1)
-    if mask == "tight":
-        ll = terms["tight"]
-    elif mask == "rough":
-        ll = terms["rough"]
-    else:
+    if mask in ("tight", "auto"):
+        s_px = np.sqrt((prior.tight_sd * ext) ** 2 + prior.sd_px ** 2)
+        z = (gaps - prior.tight_px - prior.tight_mean * ext) / s_px
+        terms["tight"] = ((-0.5 * z ** 2 - np.log(s_px)) * seen).sum(1)
+    if mask in ("rough", "auto"):
+        ll = np.zeros(len(R))
+        for a, b, e in ((0, 2, w), (1, 3, h)):  # the horizontal then the vertical axis
+            if not (seen[a] or seen[b]):
+                continue
+            both = seen[a] and seen[b]
+            k = 1.0 if both else 0.5  # one side alone: half the sum's spread
+            g = gaps[:, a] + gaps[:, b] if both else (gaps[:, a] if seen[a] else gaps[:, b])
+            edge = np.sqrt((prior.rough_edge * e) ** 2 + prior.sd_px ** 2)
+            s_t = np.sqrt((k * prior.rough_sum_sd * e) ** 2 + prior.sd_px ** 2)
+            typical = -0.5 * ((g - k * prior.rough_sum_mean * e) / s_t) ** 2 - np.log(np.sqrt(2 * np.pi) * s_t)
+            lo, hi = prior.rough_sum_range
+            anything = _flat_log_density(g, k * lo * e, k * hi * e, edge)
+            ll += np.logaddexp(np.log1p(-prior.rough_any) + typical, np.log(prior.rough_any) + anything)
+            if both:
+                s_c = np.sqrt((prior.rough_centre_sd * e) ** 2 + 2 * prior.sd_px ** 2)
+                d = gaps[:, a] - gaps[:, b]
+                ll += -0.5 * (d / s_c) ** 2 - np.log(np.sqrt(2 * np.pi) * s_c)
+        terms["rough"] = ll
+    if mask == "auto":
         ll = np.logaddexp(np.log1p(-prior.weight) + terms["tight"], np.log(prior.weight) + terms["rough"])
+    else:
+        ll = terms[mask]
     empty = R[:, 2] < R[:, 0]
     return np.where(empty, -np.inf, ll)

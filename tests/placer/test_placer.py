@@ -185,3 +185,43 @@ def test_seat_gets_the_yaw_facing_the_table_off_the_room_axes():
     assert with_bearing < 5.0 and without > 10.0, (with_bearing, without)
     near = np.abs(wrap_angle(cs.yaw - ref.yaw)) < np.radians(5)
     assert cs.desc["faces_nearest_furniture"][near].max() > 0.95  # and it knows it faces the table
+
+
+def test_wall_contact_moves_poses_out_of_a_wall_and_leaves_the_rest():
+    from gopi_geo.geometry.walls import Wall
+    from gopi_geo.placer.candidates import wall_contact
+
+    # a wall x = 3 facing -x (inner normal (-1, 0)), observed for y in [-2, 2]; a 0.5 x 1.0 footprint
+    wall = Wall(np.array([-1.0, 0.0, 0.0, 3.0]), np.array([-2.0, 2.0]), np.array([0.0, 2.5]), 500)
+    fp = np.array([[-0.25, -0.5], [0.25, -0.5], [0.25, 0.5], [-0.25, 0.5]])
+    t = np.array([[2.80, 0.0, 0.0],   # back 5 cm into the wall (yaw pi: its back faces +x)
+                  [2.70, 0.0, 0.0],   # 5 cm in front: not moved
+                  [2.80, 0.0, 0.0],   # turned by 90 degrees: 30 cm into the wall, pushed 0.325 m
+                  [2.40, 0.0, 0.0],   # 1.1 m behind the wall's face: not this wall's business
+                  [2.80, 3.0, 0.0]])  # beyond the wall's observed extent (+ 0.3 m): not moved
+    yaw = np.array([np.pi, np.pi, np.pi / 2, 0.0, np.pi])
+    t[3, 0] = 3.0 + 1.1 + 0.25
+    out, moved = wall_contact([wall], fp, t, yaw, 0.3, 0.025, 0.4)
+    assert moved.tolist() == [True, False, True, False, False]
+    np.testing.assert_allclose(out[:, 0], [3.0 - 0.25 - 0.025, 2.70, 3.0 - 0.5 - 0.025, 4.35, 2.80])
+    np.testing.assert_allclose(out[:, 1:], t[:, 1:])
+    # two walls meeting at a corner: both are cleared
+    wall_y = Wall(np.array([0.0, -1.0, 0.0, 2.0]), np.array([-4.0, 4.0]), np.array([0.0, 2.5]), 500)  # y = 2, facing -y
+    out, moved = wall_contact([wall, wall_y], fp, np.array([[2.8, 1.6, 0.0]]), np.array([np.pi]), 0.3, 0.025, 0.4)
+    np.testing.assert_allclose(out[0], [2.725, 1.475, 0.0])
+
+
+def test_placer_pushes_the_best_fit_out_of_the_wall_behind_it(cabinet):
+    from gopi_geo.config import CandidateConfig, PlacerConfig
+
+    # against the +x wall (inner face at room x = 3), 2 cm off it; the best fit to M is 5-6 cm deeper
+    room, scene, ref = _case(Pose([3.0 - SIZE[0] / 2 - 0.02, 0.6, 0.0], np.pi), pad=2)
+    inv = room.world_from_room.inverse()
+    backs = {}
+    for push in (0.0, 0.3):
+        pl = Placer(PlacerConfig(candidates=CandidateConfig(mask="auto", wall_push=push))).place(scene, cabinet, seed=0)
+        local = inv.transform(np.asarray(pl.pose.t)[None])[0]
+        backs[push] = local[0] + SIZE[0] / 2  # room-frame x of its back (yaw pi)
+        assert abs(wrap_angle(pl.pose.yaw - ref.yaw)) < np.radians(5)
+    assert backs[0.0] > 3.0  # without the push: into the wall (within the checks' 5 cm tolerance)
+    assert backs[0.3] == pytest.approx(3.0 - 0.025, abs=0.005)  # with it: 2.5 cm in front
