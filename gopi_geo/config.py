@@ -179,7 +179,7 @@ class MaskPrior:
     rough_sum_mean: float = 0.28  # a typical quick box: about 14 % a side ...
     rough_sum_sd: float = 0.14
     rough_sum_range: tuple = (-0.1, 0.9)  # ... but anything from cutting in 5 % a side to 45 % loose ...
-    rough_any: float = 0.3  # ... with this probability
+    rough_any: float = 0.5  # ... with this probability (0.3 and 0.5 are level on both val splits; 0.5 keeps a 40 % M right)
     rough_edge: float = 0.04  # sd of the shoulders of the flat range, share of the extent
     sd_px: float = 1.5  # px of spread whatever the extent (the fit points' own rectangle is a pixel short)
     weight: float = 0.5  # prior share of quick masks under mask="auto"
@@ -210,9 +210,9 @@ class CandidateConfig:
     n_checked: int = 96  # candidates given the full checks (an equal share per coarse yaw direction)
     dedupe_cell: float = 0.02  # m, one checked candidate per cell ...
     dedupe_yaw_deg: float = 2.0  # ... and per this many degrees of yaw
-    mask: str = "iou"  # how M is read: "iou" (the first wave's rule, the default: IoU with the rectangle a
-    # careful user would draw), or the mask prior: "tight", "rough", "auto" (unknown: their mixture).
-    # "auto" gains 11 points of TransAcc on the hard val split and loses 3 of Overall (docs/robustness.md)
+    mask: str = "auto"  # how M is read: the mask prior, "tight", "rough" or "auto" (unknown: their
+    # mixture, the default), or "iou" (the first wave's rule: IoU with the rectangle a careful user would
+    # draw). Chosen on the val splits of both presets (docs/robustness.md)
     mask_prior: MaskPrior = field(default_factory=MaskPrior)
     behind_structure_penalty: float = 50.0  # log-likelihood taken off poses behind walls / floor / ceiling
     iou_share: float = 0.5  # share of the checked candidates taken by the careful-user IoU (mask != "iou")
@@ -223,7 +223,7 @@ class CandidateConfig:
     ceiling_step: float = 0.1  # m between ceiling heights tried
     ceiling_camera_clearance: float = 0.2  # m, an unseen ceiling is at least this far above the camera
     fit_chunk: int = 1024  # poses projected per batch (bounds the (chunk, points) arrays)
-    wall_push: float = 0.0  # m: a floor pose cutting a seen wall by up to this moves out of it (0: off)
+    wall_push: float = 0.3  # m: a floor pose cutting a seen wall by up to this moves out of it (0: off)
     wall_gap: float = 0.025  # m left between a moved pose's nearest corner and the wall
 
 

@@ -11,6 +11,7 @@ from gopi_geo.placer.fit import mask_log_likelihood
 from gopi_geo.types import Pose, SceneObservation
 
 SIZE = (0.5, 0.9, 0.8)
+SIZE_PX = (320, 240)  # image size of the analytic case
 
 
 def test_likelihood_of_known_margins():
@@ -61,7 +62,7 @@ def _case(pads):
     target = Pose([1.2, 0.4, 0.0], np.pi / 2)
     room = BoxRoom((6.0, 5.0, 2.7), 0.2, (1.0, -1.0), 0.3, (Box(target, SIZE),))
     w = room.world_from_room
-    cam = look_at(w.transform([-1.5, -1.5, 1.5]), w.transform([1.2, 0.6, 0.4]), 200, 150, 75.0)
+    cam = look_at(w.transform([-1.5, -1.5, 1.5]), w.transform([1.2, 0.6, 0.4]), *SIZE_PX, 75.0)
     depth, label, _ = room.render(cam)
     rows, cols = np.nonzero(label == 10)
     u0, u1, v0, v1 = cols.min(), cols.max(), rows.min(), rows.max()
@@ -77,3 +78,27 @@ def test_unknown_mask_mode_is_an_input_error():
     prior = furniture.from_mesh(box_mesh(SIZE), "cabinet", "floor", voxel_size=0.02)
     with pytest.raises(GopiInputError, match="mask"):
         Placer(PlacerConfig(candidates=CandidateConfig(mask="loose"))).place(scene, prior)
+
+
+@pytest.fixture(scope="module")
+def cabinet_prior():
+    return furniture.from_mesh(box_mesh(SIZE), "cabinet", "floor", voxel_size=0.02)
+
+
+def _placed(pads, prior, mask="auto"):
+    scene, truth = _case(pads)
+    pose = Placer(PlacerConfig(candidates=CandidateConfig(mask=mask))).place(scene, prior, seed=0).pose
+    return np.asarray(pose.t), np.asarray(truth.t)
+
+
+def test_placement_does_not_depend_on_how_loosely_m_was_drawn(cabinet_prior):
+    """The issue's test: masks padded 0 %, 20 %, 40 % and offset sideways (30 % left, 10 % right) put
+    the free-standing cabinet within 0.3 m of the tight-mask placement (which is within 5 cm of the
+    truth). The first wave's rule (``mask="iou"``) fails it: a 40 % M puts the cabinet 0.6 m nearer."""
+    tight, truth = _placed((0.05,) * 4, cabinet_prior)
+    assert np.linalg.norm(tight[:2] - truth[:2]) < 0.05
+    for pads in ((0.0,) * 4, (0.2,) * 4, (0.4,) * 4, (0.3, 0.2, 0.1, 0.2)):
+        t, _ = _placed(pads, cabinet_prior)
+        assert np.linalg.norm(t[:2] - tight[:2]) < 0.3, pads
+    t, _ = _placed((0.4,) * 4, cabinet_prior, mask="iou")
+    assert np.linalg.norm(t[:2] - tight[:2]) > 0.5
