@@ -33,6 +33,12 @@ class SupportConfig:
     lowest_percentile: float = 1.0  # % of the heights below the camera taken as floor when no plane is found
     highest_percentile: float = 99.0  # % of the heights above the camera taken as ceiling when no plane is found
     min_points_fallback: int = 10  # points needed for the percentile fallbacks
+    below_gap: float = 0.1  # m: points this far below a plane are evidence of a floor under it ...
+    below_share: float = 0.005  # ... when at least this share of the points below the camera (and
+    # min_points_below) lie there: that plane is a furniture top, the floor is lower (a sliver of it)
+    min_points_below: int = 30
+    min_camera_height: float = 0.6  # m: a plane nearer than this below the camera is a furniture top (handheld
+    # and tripod cameras stand higher); with nothing lower seen, the floor falls back to the camera height
     default_camera_height: float = 1.4  # m, floor below the camera when nothing below is seen (handheld height)
     default_room_height: float = 2.6  # m, ceiling above the floor when none is seen (a typical room)
     min_room_height: float = 2.0  # m, a ceiling lower than this above the floor is furniture, not a ceiling

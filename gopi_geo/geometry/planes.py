@@ -101,8 +101,10 @@ class SupportPlanes:
     """Floor and ceiling planes (4,) with normals pointing into the room (floor +z, ceiling -z).
 
     floor_source / ceiling_source say how each was found: "ransac" (fitted plane), or a fallback:
-    floor "lowest_points" (horizontal plane at a low percentile of the point heights below the
-    camera), "camera_height" (camera z - default camera height); ceiling "highest_points" (a high
+    floor "lowest_points" (a horizontal plane at a low percentile of the point heights below the
+    camera, or the plane of the few points found well below every large plane: a strip of floor
+    beside a bed that fills the view), "camera_height" (camera z - default camera height: nothing
+    seen below, or only a plane less than ``min_camera_height`` under the camera, a furniture top); ceiling "highest_points" (a high
     percentile of the heights above the camera, when above floor + min room height) or
     "floor_plus_default" (floor + default room height). floor_inliers / ceiling_inliers: counts of
     the fitted planes' inliers in the analysed subset (0 for fallbacks).
@@ -183,10 +185,21 @@ def fit_support_planes(points: np.ndarray, camera_center: np.ndarray,
 
     below = P[P[:, 2] < cz - cfg.camera_band]
     above = P[P[:, 2] > cz + cfg.camera_band]
-    floors = planes_in(below)
+    floors, strip = planes_in(below), []
     if floors:
         h, fn = floors[0]  # the lowest: never a furniture top above a visible strip of floor
+        low = below[below[:, 2] < h - cfg.below_gap]
+        if len(low) >= max(cfg.min_points_below, cfg.below_share * len(below)):
+            # points well below the lowest plane: a strip of floor too small to be a plane of its own
+            # (a bed fills the view): the floor is down there (its own small plane, or their bottom)
+            floors, below = [], low
+            strip = horizontal_planes(low[:, 2], cfg.threshold, cfg.min_points_below, cfg.bin_size, cfg.prominence)
+        elif cz - h < cfg.min_camera_height:
+            floors, below = [], below[:0]  # a plane just under the camera is a furniture top; nothing lower is seen
+    if floors:
         floor, f_src = _horizontal(h, True), "ransac"
+    elif strip:
+        floor, f_src, fn = _horizontal(strip[0][0], True), "lowest_points", strip[0][1]
     elif len(below) >= cfg.min_points_fallback:
         floor, f_src, fn = _horizontal(float(np.percentile(below[:, 2], cfg.lowest_percentile)), True), "lowest_points", 0
     else:

@@ -139,3 +139,30 @@ def test_furniture_tops_in_a_rendered_room_are_not_the_floor():
     g = analyze_scene(SceneObservation(rgb, depth, mask, cam))
     assert g.support.floor_source == "ransac"
     assert float(g.support.floor_z(np.zeros(2))) == pytest.approx(room.floor_z, abs=0.005)
+
+
+def test_a_top_with_floor_points_below_it_is_not_the_floor():
+    # a bed top (0.55 m) fills the view; 60 points of floor (z = 0) beside it, too few for a plane of
+    # their own (min_inliers 100): the floor is theirs, not the bed top's
+    rng = np.random.default_rng(4)
+    P = np.concatenate([_slab(rng, 60, 0.0, (2.8, 3.0), (-1, 1)), _slab(rng, 4000, 0.55, (1.0, 3.0), (-2, 2)),
+                        _slab(rng, 2000, 2.7, (0, 4), (-2, 2))])
+    sp = fit_support_planes(P, np.array([0.0, 0.0, 1.5]))
+    assert sp.floor_source == "lowest_points"
+    assert float(sp.floor_z(np.zeros(2))) == pytest.approx(0.0, abs=0.003)
+    # without them the bed top is the lowest thing seen, and 0.95 m under the camera: taken as floor
+    sp = fit_support_planes(P[60:], np.array([0.0, 0.0, 1.5]))
+    assert sp.floor_source == "ransac" and float(sp.floor_z(np.zeros(2))) == pytest.approx(0.55, abs=0.003)
+    # a few stray points below (noise, 10 of 4,010) are no floor
+    stray = np.c_[rng.uniform(1, 3, (10, 2)), rng.uniform(0.0, 0.4, 10)]
+    sp = fit_support_planes(np.concatenate([stray, P[60:]]), np.array([0.0, 0.0, 1.5]))
+    assert sp.floor_source == "ransac" and float(sp.floor_z(np.zeros(2))) == pytest.approx(0.55, abs=0.003)
+
+
+def test_a_plane_just_under_the_camera_is_a_top_not_the_floor():
+    # a table top 0.45 m under the camera and nothing lower: the floor is the camera-height default
+    rng = np.random.default_rng(5)
+    P = np.concatenate([_slab(rng, 3000, 1.05, (1.0, 2.0), (-1, 1)), _slab(rng, 2000, 2.7, (0, 4), (-2, 2))])
+    sp = fit_support_planes(P, np.array([0.0, 0.0, 1.5]))
+    assert sp.floor_source == "camera_height"
+    assert float(sp.floor_z(np.zeros(2))) == pytest.approx(1.5 - 1.4)
