@@ -33,7 +33,7 @@ def _res(value: str, name: str) -> tuple[int, int]:
 @click.option("--resolution", default="640x480", show_default=True, help="scene image size WxH (paper: 1920x1080)")
 @click.option("--object-resolution", default=256, show_default=True, type=click.IntRange(16), help="furniture view size (paper: 1024)")
 @click.option("--preset", default="hard", show_default=True, type=click.Choice(["hard", "f3d-v1"]),  # presets.PRESETS
-              help="hard: sensor noise, hand-drawn masks, camera errors; f3d-v1: the first benchmark (exact depth, tight masks)")
+              help="hard: sensor noise, hand-drawn masks, camera errors, clutter, textures, open doorways, non-Manhattan rooms, furniture off the room axes; f3d-v1: the first benchmark (exact depth, tight masks)")
 @click.option("--noise/--no-noise", default=False, show_default=True,
               help="f3d-v1 only: its depth noise model (grazing-angle holes, dropout)")
 @click.option("--mesh/--no-mesh", "with_mesh", default=False, show_default=True, help="also write furniture/mesh.ply")
