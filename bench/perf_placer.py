@@ -30,6 +30,7 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=120)
     ap.add_argument("--method", default="geo")
     ap.add_argument("--cores", default="0", help="taskset CPU list ('' = no pinning)")
+    ap.add_argument("--mask", default=None, help="how M is read (gopi-geo place --mask; default: the placer's)")
     args = ap.parse_args(argv)
 
     from gopi_geo.io.cases import list_cases
@@ -40,6 +41,7 @@ def main(argv=None):
     exe = str(Path(sys.executable).with_name("gopi-geo"))
     cmd = ([] if not args.cores or not shutil.which("taskset") else ["taskset", "-c", args.cores])
     cmd += [exe, "place", *cases, "--method", args.method, "--out-dir", str(out)]
+    cmd += ["--mask", args.mask] if args.mask else []
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, env=env, check=False, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if proc.returncode:
@@ -51,7 +53,7 @@ def main(argv=None):
     if not recs:
         sys.exit("no placement was written")
     per = np.array([r["timing_s"]["with_load"] for r in recs])
-    print(f"method {args.method}: {len(recs)} cases of {args.data}/{args.split}, one process, cores '{args.cores}'")
+    print(f"method {args.method}, mask {args.mask or 'default'}: {len(recs)} cases of {args.data}/{args.split}, one process, cores '{args.cores}'")
     print(f"per case (load + place): median {np.median(per) * 1000:.0f} ms, p95 {np.percentile(per, 95) * 1000:.0f} ms, "
           f"mean {per.mean() * 1000:.0f} ms; process wall {wall:.1f} s incl. start-up; peak RSS {peak_mb:.0f} MB")
     stages = sorted({k for r in recs for k in r["timing_s"]} - {"with_load", "total"})

@@ -54,6 +54,8 @@ class WallConfig:
     min_inlier_frac: float = 0.02  # ... and this share of the non-floor, non-ceiling points
     max_rounds: int = 8  # RANSAC rounds: more walls than this are never seen in one frame
     max_behind_frac: float = 0.02  # share of all points allowed behind a wall (a cabinet face has the wall behind)
+    opening_depth: float = 0.5  # m: points this far behind a plane, seen through its inliers' box, are seen
+    # through a doorway of a wall (they do not count as behind it); furniture is shallower than this
     min_span: float = 0.8  # m, vertical extent a wall's inliers must reach (furniture faces are lower)
     max_tilt_deg: float = 10.0  # degrees a wall may lean off vertical (gravity is known to about 2 degrees)
     n_hyp: int = 128  # RANSAC hypotheses per round

@@ -58,6 +58,27 @@ class Wall:
         return (along >= self.extent[0] - margin) & (along <= self.extent[1] + margin)
 
 
+def _behind_around(P: np.ndarray, plane: np.ndarray, camera: np.ndarray, depth: float, along: tuple,
+                   z_range: np.ndarray, room_depth: float) -> np.ndarray:
+    """(N,) bool: points ``depth`` metres or more behind a vertical ``plane`` (on the side away from
+    the camera), except those more than ``room_depth`` behind it whose line of sight crosses the
+    plane inside the box of its inliers (``along`` extent x ``z_range``): those are seen through an
+    opening of a wall (a doorway into the next room). What is left is what a furniture face has: the
+    wall above and beside it, or just behind it through its gaps (a bookshelf's back)."""
+    d = plane_distance(plane, P)
+    out = d < -depth
+    if not out.any():
+        return out
+    dc = float(plane_distance(plane, camera))
+    Pb = P[out]
+    q = camera + (dc / (dc - d[out]))[:, None] * (Pb - camera)  # where the ray to the point crosses the plane
+    s = q[:, :2] @ np.array([-plane[1], plane[0]])
+    through = ((s >= along[0]) & (s <= along[1]) & (q[:, 2] >= z_range[0]) & (q[:, 2] <= z_range[1])
+               & (d[out] < -room_depth))
+    out[np.flatnonzero(out)[through]] = False
+    return out
+
+
 def detect_walls(points: np.ndarray, camera_center: np.ndarray, rng: np.random.Generator,
                  config: WallConfig = WallConfig()) -> list[Wall]:
     """Walls among (N, 3) non-floor, non-ceiling world points by sequential vertical-plane RANSAC.
@@ -89,14 +110,15 @@ def detect_walls(points: np.ndarray, camera_center: np.ndarray, rng: np.random.G
         # drop the noise shell around the plane too, so the next round does not refit it
         rest = rest[np.abs(plane_distance(plane, rest)) > cfg.shell * cfg.threshold]
         z_range = np.array([Q[:, 2].min(), Q[:, 2].max()])
-        behind = float(np.mean(plane_distance(plane, P) < -2 * cfg.threshold))
+        u = np.array([-plane[1], plane[0]])
+        s = Q[:, :2] @ u
+        behind = float(np.mean(_behind_around(P, plane, c, 2 * cfg.threshold, (s.min(), s.max()), z_range,
+                                                 cfg.opening_depth)))
         if z_range[1] - z_range[0] < cfg.min_span or behind > cfg.max_behind_frac:
             continue
         if any(w.plane[:3] @ plane[:3] > np.cos(np.radians(cfg.parallel_deg))
                and abs(w.plane[3] - plane[3]) < cfg.parallel_dist for w in walls):
             continue  # a parallel copy of a wall already found (its noisy fringe)
-        u = np.array([-plane[1], plane[0]])
-        s = Q[:, :2] @ u
         walls.append(Wall(plane, np.array([s.min(), s.max()]), z_range, int(len(Q))))
     return walls
 

@@ -67,3 +67,33 @@ def test_bev_map_labels(scene, box_room):
     assert bev.label[i[1], j[1]] == OUTSIDE         # 0.5 m behind the +x wall
     assert bev.penetration[i[1], j[1]] == pytest.approx(0.5, abs=bev.cell)
     assert (bev.label == WALL).sum() > 50
+
+
+def _grid(a, b, n, fix, axis):
+    """Points of a vertical rectangle: along in a (lo, hi), z in b (lo, hi), the coordinate ``axis`` (0: x,
+    1: y) fixed at ``fix``; n x n samples."""
+    s, z = np.meshgrid(np.linspace(*a, n), np.linspace(*b, n))
+    s, z = s.ravel(), z.ravel()
+    xy = np.c_[np.full_like(s, fix), s] if axis == 0 else np.c_[s, np.full_like(s, fix)]
+    return np.c_[xy, z]
+
+
+def test_a_wall_with_an_open_doorway_is_a_wall_a_cabinet_face_is_not():
+    from gopi_geo.config import WallConfig
+    from gopi_geo.geometry.walls import detect_walls
+
+    cam = np.array([0.0, 0.0, 1.5])
+    rng = np.random.default_rng(0)
+    # a wall x = 3 (y in [-2, 2], z in [0, 2.6]) with a doorway y in [-0.5, 0.4], z < 2.1, through
+    # which the next room's wall x = 6 is seen: those points are 3 m behind the wall, inside its box
+    wall = _grid((-2, 2), (0, 2.6), 60, 3.0, 0)
+    wall = wall[~((wall[:, 1] > -0.5) & (wall[:, 1] < 0.4) & (wall[:, 2] < 2.1))]
+    beyond = _grid((-1.0, 0.8), (0.0, 2.0), 30, 6.0, 0)  # seen through the doorway from the camera
+    walls = detect_walls(np.concatenate([wall, beyond]), cam, rng, WallConfig())
+    assert any(abs(w.plane[0]) > 0.99 and abs(abs(w.plane[3]) - 3.0) < 0.02 for w in walls)
+    # the same plane as a cabinet face (x = 3, z < 1.2) in front of a wall 0.4 m behind it, seen above it
+    face = _grid((-0.6, 0.6), (0.0, 1.2), 40, 3.0, 0)
+    back = _grid((-2, 2), (1.25, 2.6), 60, 3.4, 0)
+    walls = detect_walls(np.concatenate([face, back]), cam, rng, WallConfig(min_span=0.5))
+    assert not any(abs(abs(w.plane[3]) - 3.0) < 0.02 for w in walls)  # the face is no wall
+    assert any(abs(abs(w.plane[3]) - 3.4) < 0.02 for w in walls)  # the wall behind it is
