@@ -14,6 +14,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
+# ----------------------------------------------------------------------------- resource bounds
+MAX_DEPTH_M = 15.0  # m, the maximum indoor range: farther depth readings are no reading (beyond any
+# indoor room and any listed sensor's range); the one source for the case reader, the scene and the importers
+
+
+@dataclass(frozen=True)
+class ResourceBudget:
+    """What one case may cost in ``gopi-geo place`` whatever its depth values (checked by
+    bench/perf_worst_inputs.py; every grid of the scene analysis is sized by the working volume below,
+    never by the data's bounding box)."""
+
+    max_rss_mb: float = 1500.0  # MB, peak resident memory of the process placing one 1920x1080 case
+    max_seconds: float = 10.0  # s, wall time of one 1920x1080 case (process start-up included)
+
+
+RESOURCE_BUDGET = ResourceBudget()
+
 # ----------------------------------------------------------------------------- loading
 FUSION_VOXEL = 0.01  # m, grid of the furniture prior's fused points (the paper's 1 cm)
 EXPORT_VOXEL = 0.02  # m, grid of the scene points written to a GLB (as the placer keeps them)
@@ -131,6 +148,11 @@ class SceneConfig:
     bev_cell: float = 0.05  # m, cell of the bird's-eye map
     bev_margin: float = 0.5  # m, the bird's-eye map extends this far beyond the points
     build_fcl: bool = True  # build the FCL OcTree of the obstacles (the exact collision test)
+    working_half_size: float = 2.0 * MAX_DEPTH_M  # m, the working volume: scene points farther than this
+    # from the camera centre along any world axis are dropped (depth is at most MAX_DEPTH_M, so only
+    # nonsense intrinsics put points there); it bounds every grid below whatever the depth values
+    max_dense_cells: int = 1 << 25  # occupancy voxels of a dense grid at most (32 MB of bool); a larger
+    # obstacle bounding box is stored sparse (sorted voxel keys) with a coarser summed-volume table
     level: LevelConfig = field(default_factory=LevelConfig)
     support: SupportConfig = field(default_factory=SupportConfig)
     walls: WallConfig = field(default_factory=WallConfig)
@@ -287,5 +309,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["FUSION_VOXEL", "EXPORT_VOXEL", "MASK_MODES", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["MAX_DEPTH_M", "ResourceBudget", "RESOURCE_BUDGET", "FUSION_VOXEL", "EXPORT_VOXEL", "MASK_MODES", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from .camera import Camera, as_array, check_intrinsics, check_rigid  # noqa: F401  (re-exported)
+from .config import MAX_DEPTH_M
 from .errors import GopiInputError
 from .transforms import rot_z, wrap_angle  # noqa: F401  (re-exported)
 
@@ -100,8 +101,9 @@ class SceneObservation:
 
     rgb: (H, W, 3) uint8; depth: (H, W) float32 metres along camera z, 0 = invalid; mask: (H, W)
     bool, True = the user's insertion region M; camera: the scene Camera (world frame).
-    On construction NaN/inf depth become 0 and RGB-D inside M is invalidated (rgb 0, depth 0):
-    whatever the caller holds there is treated as unknown.
+    On construction NaN/inf depth and depth beyond ``config.MAX_DEPTH_M`` (15 m, the maximum indoor
+    range) become 0 and RGB-D inside M is invalidated (rgb 0, depth 0): whatever the caller holds
+    there is treated as unknown.
     """
 
     rgb: np.ndarray
@@ -136,7 +138,7 @@ class SceneObservation:
         finite = np.isfinite(depth)
         if np.any(depth[finite] < 0):
             raise GopiInputError("depth", f"has negative values (min {float(depth[finite].min()):.4g} m)")
-        depth[~finite] = 0.0
+        depth[~finite | (depth > MAX_DEPTH_M)] = 0.0  # beyond the maximum indoor range: no reading
         depth[mask] = 0.0
         rgb[mask] = 0
         if not np.any(depth > 0):
@@ -170,7 +172,7 @@ class SceneObservation:
 @dataclass(frozen=True, eq=False)
 class FurnitureView:
     """One RGB-D capture of the furniture. rgb (h, w, 3) uint8; depth (h, w) float32 metres, 0 =
-    invalid; mask (h, w) bool or None (None: every valid depth pixel is the object); camera: a Camera
+    invalid (NaN, inf and depth beyond ``config.MAX_DEPTH_M`` become 0); mask (h, w) bool or None (None: every valid depth pixel is the object); camera: a Camera
     whose world frame is the object frame (its T is T_object_from_camera)."""
 
     rgb: np.ndarray
@@ -189,7 +191,7 @@ class FurnitureView:
         finite = np.isfinite(depth)
         if np.any(depth[finite] < 0):
             raise GopiInputError("view.depth", "has negative values")
-        depth[~finite] = 0.0
+        depth[~finite | (depth > MAX_DEPTH_M)] = 0.0
         mask = None
         if self.mask is not None:
             mask = np.array(self.mask).astype(bool)

@@ -6,8 +6,8 @@ and yaw (N,) about +z.
 Collision pipeline (``check_collision``):
 1. The scene's *obstacle* points (the scene minus floor, ceiling and wall inliers, which the
    support and wall checks handle) occupy voxels of ``resolution`` metres on the octomap grid
-   (voxel k = [k * res, (k + 1) * res)); they form a dense NumPy occupancy grid and an FCL OcTree
-   with exactly the same cells.
+   (voxel k = [k * res, (k + 1) * res)); they form a NumPy occupancy grid (dense within a bounded
+   number of voxels, sparse sorted voxel keys beyond) and an FCL OcTree with exactly the same cells.
 2. The furniture is shrunk by ``contact_tol`` on every face of its bounding box (anisotropic scaling
    about the box centre): touching a surface is not a collision. Its BVH (mesh, or convex hull of its
    fused points) and a set of sample points (its points on a ``sample_spacing`` grid) are built
@@ -139,18 +139,30 @@ def prepare_furniture(prior: FurniturePrior, config: FurnitureConfig = Furniture
 # ----------------------------------------------------------------------------- scene occupancy
 @dataclass(frozen=True, eq=False)
 class OccupancyGrid:
-    """Dense occupancy of the obstacle voxels: occ (nx, ny, nz) bool, voxel (i, j, k) is the world cube
-    ``[(origin + ijk) * res, (origin + ijk + 1) * res)``; origin (3,) int64 voxel index of cell 0;
-    res metres; n_occupied; fcl_object: ``fcl.CollisionObject`` of the FCL OcTree of the same cells
-    (None when no voxel is occupied); sat int32 summed-volume table of occ coarsened by SAT_FACTOR
-    per axis (a cell is occupied when any of its voxels is), for the conservative box test."""
+    """Occupancy of the obstacle voxels over the box ``shape`` (nx, ny, nz) voxels from ``origin``:
+    voxel (i, j, k) is the world cube ``[(origin + ijk) * res, (origin + ijk + 1) * res)``.
 
-    occ: np.ndarray
+    Dense (occ (nx, ny, nz) bool) while the box has at most ``SceneConfig.max_dense_cells`` voxels,
+    else sparse: keys, the sorted int64 flat indices ``(i * ny + j) * nz + k`` of the occupied voxels
+    (occ None); the same answers either way, memory bounded by the number of points. origin (3,)
+    int64 voxel index of cell 0; res metres; n_occupied; fcl_object: ``fcl.CollisionObject`` of the
+    FCL OcTree of the same cells (None when no voxel is occupied); sat int32 summed-volume table of
+    the occupancy coarsened by ``sat_factor`` per axis (SAT_FACTOR, or more so that it stays within
+    the dense budget; a cell is occupied when any of its voxels is), for the conservative box test."""
+
+    occ: np.ndarray | None
     origin: np.ndarray
     res: float
     n_occupied: int
     fcl_object: Any = None
     sat: np.ndarray | None = None
+    shape: tuple = (1, 1, 1)
+    keys: np.ndarray | None = None
+    sat_factor: int = SAT_FACTOR
+
+    @property
+    def sparse(self) -> bool:
+        return self.occ is None
 
     def lookup(self, points: np.ndarray) -> np.ndarray:
         """(..., 3) world points -> (...,) bool, True inside an occupied voxel."""
@@ -172,26 +184,30 @@ class OccupancyGrid:
         if self.n_occupied == 0:
             return np.zeros(np.shape(x), bool)
         inv = np.float32(1.0 / self.res)
-        nx, ny, nz = self.occ.shape
+        nx, ny, nz = self.shape
         ok = None
         idx = []
         for a, o, n in ((x, self.origin[0], nx), (y, self.origin[1], ny), (z, self.origin[2], nz)):
             f = a * inv - np.float32(o)  # voxel coordinate relative to cell 0
             inside = (f >= 0) & (f < n)
             ok = inside if ok is None else ok & inside
-            idx.append(f.astype(np.int32))  # truncation == floor where inside
+            idx.append(f.astype(np.int32 if self.occ is not None else np.int64))  # truncation == floor where inside
         flat = (idx[0] * ny + idx[1]) * nz + idx[2]
         np.copyto(flat, 0, where=~ok)
-        return ok & self.occ.reshape(-1)[flat]
+        if self.occ is not None:
+            return ok & self.occ.reshape(-1)[flat]
+        pos = np.minimum(np.searchsorted(self.keys, flat), len(self.keys) - 1)
+        return ok & (self.keys[pos] == flat)
 
     def count_in_boxes(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """Occupied coarse cells (N,) int64 meeting the world boxes [lo, hi] (N, 3), via the
         summed-volume table (O(1) per box). Conservative: 0 means no occupied voxel in the box."""
         if self.n_occupied == 0 or self.sat is None:
             return np.zeros(len(lo), np.int64)
+        f = self.sat_factor
         shape = np.array(self.sat.shape) - 1
-        a = np.clip((np.floor(np.asarray(lo) / self.res).astype(np.int64) - self.origin) // SAT_FACTOR, 0, shape)
-        b = np.clip((np.floor(np.asarray(hi) / self.res).astype(np.int64) - self.origin) // SAT_FACTOR + 1, 0, shape)
+        a = np.clip((np.floor(np.asarray(lo) / self.res).astype(np.int64) - self.origin) // f, 0, shape)
+        b = np.clip((np.floor(np.asarray(hi) / self.res).astype(np.int64) - self.origin) // f + 1, 0, shape)
         S = self.sat
         x0, y0, z0 = a.T
         x1, y1, z1 = b.T
@@ -200,9 +216,10 @@ class OccupancyGrid:
         return np.where(np.all(b > a, axis=1), tot, 0)
 
 
-def occupancy_grid(points: np.ndarray, res: float, build_fcl: bool = True) -> OccupancyGrid:
+def occupancy_grid(points: np.ndarray, res: float, build_fcl: bool = True, max_dense_cells: int = 1 << 25) -> OccupancyGrid:
     """Occupancy grid (and FCL OcTree) of the voxels of ``res`` metres holding at least one of the
-    (N, 3) world points."""
+    (N, 3) world points: dense up to ``max_dense_cells`` voxels in the points' bounding box, sparse
+    beyond (memory O(N) whatever the extent; see OccupancyGrid)."""
     import fcl
 
     P = np.asarray(points, dtype=np.float64)
@@ -212,19 +229,30 @@ def occupancy_grid(points: np.ndarray, res: float, build_fcl: bool = True) -> Oc
     lo = np.array([c.min() for c in cols])
     rel = [c - l for c, l in zip(cols, lo)]
     shape = tuple(int(r.max()) + 1 for r in rel)
-    occ = np.zeros(shape, bool)
-    occ[rel[0], rel[1], rel[2]] = True
-    cs = tuple(-(-n // SAT_FACTOR) for n in shape)
+    cells = shape[0] * shape[1] * shape[2]  # Python ints: no overflow
+    factor = SAT_FACTOR
+    if cells <= max_dense_cells:
+        occ = np.zeros(shape, bool)
+        occ[rel[0], rel[1], rel[2]] = True
+        occ_idx = np.nonzero(occ)
+        keys = None
+    else:  # sparse: the sorted flat keys; the summed-volume table coarse enough for the dense budget
+        occ = None
+        keys = np.unique((rel[0] * shape[1] + rel[1]) * shape[2] + rel[2])
+        occ_idx = (keys // (shape[1] * shape[2]), (keys // shape[2]) % shape[1], keys % shape[2])
+        while (-(-shape[0] // factor)) * (-(-shape[1] // factor)) * (-(-shape[2] // factor)) > max_dense_cells // 8:
+            factor *= 2
+    cs = tuple(-(-n // factor) for n in shape)
     sat = np.zeros((cs[0] + 1, cs[1] + 1, cs[2] + 1), np.int32)
-    occ_idx = np.nonzero(occ)
-    sat[1 + occ_idx[0] // SAT_FACTOR, 1 + occ_idx[1] // SAT_FACTOR, 1 + occ_idx[2] // SAT_FACTOR] = 1
+    sat[1 + occ_idx[0] // factor, 1 + occ_idx[1] // factor, 1 + occ_idx[2] // factor] = 1
     for ax in range(3):
         np.cumsum(sat, axis=ax, out=sat)
     obj = None
     if build_fcl:
-        keys = np.stack(occ_idx, 1) + lo + KEY_OFFSET
-        obj = fcl.CollisionObject(fcl_octree(keys, res), fcl.Transform())
-    return OccupancyGrid(occ, lo, float(res), int(occ.sum()), obj, sat)
+        keys3 = np.stack(occ_idx, 1) + lo + KEY_OFFSET
+        obj = fcl.CollisionObject(fcl_octree(keys3, res), fcl.Transform())
+    n_occ = int(occ.sum()) if occ is not None else len(keys)
+    return OccupancyGrid(occ, lo, float(res), n_occ, obj, sat, shape, keys, factor)
 
 
 # ----------------------------------------------------------------------------- checks

@@ -107,6 +107,18 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
         P, rows, cols = backproject_valid(depth, cam, sub)
     else:
         P, rows, cols = backproject_valid(depth, cam)
+    if len(P) == 0:
+        raise GopiInputError("depth", f"no valid depth outside the mask on the analysed pixels (every {stride}th)")
+    # the working volume: only nonsense intrinsics put a point (depth <= MAX_DEPTH_M) this far from the
+    # camera; dropping those bounds every grid below (BEV map, height bins, occupancy) whatever the input
+    far = np.abs(P - cam.center).max(1) > cfg.working_half_size
+    if far.any():
+        P, rows, cols = P[~far], rows[~far], cols[~far]
+        fallbacks_early = [f"working_volume:dropped {int(far.sum())} points beyond {cfg.working_half_size:g} m"]
+    else:
+        fallbacks_early = []
+    if len(P) == 0:
+        raise GopiInputError("depth", f"no valid depth within {cfg.working_half_size:g} m of the camera (check K)")
     C = scene.rgb[rows, cols]
     tm["backproject"] = time.perf_counter() - t0
 
@@ -116,7 +128,7 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
     normals, n_ok = pixel_normals(depth, cam, rows[sel], cols[sel], cfg.normal_step, cfg.normal_max_jump)
     tm["normals"] = time.perf_counter() - t1
     t1 = time.perf_counter()
-    fallbacks = []
+    fallbacks = fallbacks_early
     # its own random stream: the rest of the analysis stays seeded as before
     R_level, level_deg, note = levelling(P[sel], np.random.default_rng(seed), cfg.level)
     if level_deg:
@@ -156,7 +168,7 @@ def analyze_scene(scene: SceneObservation, config: SceneConfig = SceneConfig(), 
     obstacle = ~struct
     tm["structure"] = time.perf_counter() - t1
     t1 = time.perf_counter()
-    grid = occupancy_grid(P[obstacle], cfg.collision_res, build_fcl=cfg.build_fcl)
+    grid = occupancy_grid(P[obstacle], cfg.collision_res, build_fcl=cfg.build_fcl, max_dense_cells=cfg.max_dense_cells)
     tm["occupancy"] = time.perf_counter() - t1
     t1 = time.perf_counter()
     bev = bev_map(P, f_m & ~c_m & ~w_m, w_m, obstacle, walls, cfg.bev_cell, cfg.bev_margin, margin)

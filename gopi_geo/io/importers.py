@@ -23,13 +23,13 @@ from pathlib import Path
 import numpy as np
 
 from ..camera import UPRIGHT_FROM_OPENCV, as_array, check_intrinsics
+from ..config import MAX_DEPTH_M  # noqa: F401  (re-exported: farther readings are no reading)
 from ..errors import GopiInputError
 from .images import load_npy, open_image, read_depth_npy, read_mask, read_rgb
 from .jsonio import read_json, write_json
 
 DEPTH_FORMATS = ("mm", "tum", "sunrgbd", "arkit", "npy")
 MIN_DEPTH_M = 0.1  # m, nearer readings are no reading: below every consumer depth sensor's minimum range
-MAX_DEPTH_M = 15.0  # m, farther readings are no reading: beyond any indoor room and any listed sensor's range
 MM_PER_M = 1000.0  # "mm", "sunrgbd", "arkit": PNG value in millimetres
 TUM_UNITS_PER_M = 5000.0  # TUM RGB-D depth PNGs: value / 5000 = metres
 SUN_ROTATE_BITS = 3  # SUN RGB-D depth PNGs hold millimetres rotated left by 3 bits within 16 bits
