@@ -3,14 +3,14 @@ import numpy as np
 import pytest
 
 from gopi_geo import furniture
-from gopi_geo.bench.boxroom import Box, BoxRoom, box_mesh, look_at
+from gopi_geo.bench.boxroom import box_mesh
+from gopi_geo.bench.mask_padding import SIZE, padded_case
 from gopi_geo.config import CandidateConfig, MaskPrior, PlacerConfig
 from gopi_geo.errors import GopiInputError
 from gopi_geo.placer import Placer
 from gopi_geo.placer.fit import mask_log_likelihood
-from gopi_geo.types import Pose, SceneObservation
 
-SIZE = (0.5, 0.9, 0.8)
+
 SIZE_PX = (320, 240)  # image size of the analytic case
 
 
@@ -58,19 +58,8 @@ def test_likelihood_of_known_margins():
 
 
 def _case(pads):
-    """A cabinet in a box room, M its visible box padded by ``pads`` (left, top, right, bottom) shares."""
-    target = Pose([1.2, 0.4, 0.0], np.pi / 2)
-    room = BoxRoom((6.0, 5.0, 2.7), 0.2, (1.0, -1.0), 0.3, (Box(target, SIZE),))
-    w = room.world_from_room
-    cam = look_at(w.transform([-1.5, -1.5, 1.5]), w.transform([1.2, 0.6, 0.4]), *SIZE_PX, 75.0)
-    depth, label, _ = room.render(cam)
-    rows, cols = np.nonzero(label == 10)
-    u0, u1, v0, v1 = cols.min(), cols.max(), rows.min(), rows.max()
-    wd, ht = u1 - u0 + 1, v1 - v0 + 1
-    M = np.zeros(depth.shape, bool)
-    M[max(int(v0 - pads[1] * ht), 0):int(v1 + pads[3] * ht) + 1, max(int(u0 - pads[0] * wd), 0):int(u1 + pads[2] * wd) + 1] = True
-    d2, _, rgb = BoxRoom(room.size, room.yaw, room.offset, room.floor_z).render(cam)
-    return SceneObservation(rgb, d2, M, cam), room.to_world(target)
+    """The analytic cabinet of ``bench/mask_padding.py``, M its visible box padded by ``pads``."""
+    return padded_case(pads, SIZE_PX)
 
 
 def test_unknown_mask_mode_is_an_input_error():
