@@ -42,6 +42,15 @@ CATEGORIES = tuple(r.name for r in RULES)
 # common names of other datasets, read with the rules of one of ours
 ALIASES = {"pendant_lamp": "ceiling_lamp", "table": "dining_table", "rectangular_table": "dining_table"}
 _BY_NAME = {r.name: r for r in RULES}
+OTHER = "other"  # the explicit category for furniture outside the catalogue (no room role, no symmetry)
+# typical range of the largest side (m) per category: a furniture far outside it (config
+# ValidationConfig.category_size_factor) is likely in the wrong unit or the wrong category
+TYPICAL_SIZE = {
+    "bed": (1.4, 2.4), "nightstand": (0.35, 0.7), "wardrobe": (0.8, 2.5), "dresser": (0.6, 2.0), "desk": (0.8, 2.0),
+    "chair": (0.4, 1.1), "office_chair": (0.5, 1.3), "armchair": (0.6, 1.2), "sofa": (1.2, 3.2),
+    "coffee_table": (0.5, 1.6), "tv_stand": (0.8, 2.4), "dining_table": (0.8, 2.8), "round_table": (0.5, 1.6),
+    "bookshelf": (0.6, 2.4), "cabinet": (0.4, 2.2), "ceiling_lamp": (0.2, 1.5), "floor_lamp": (0.3, 1.9),
+}
 # an unknown category: no symmetry assumed, no room role (its support comes from the case's meta.json)
 UNKNOWN = CategoryRule("")
 
@@ -49,6 +58,13 @@ UNKNOWN = CategoryRule("")
 def rule(category: str) -> CategoryRule:
     """The rules of ``category`` (an alias reads its target's); ``UNKNOWN`` for other names."""
     return _BY_NAME.get(ALIASES.get(category, category), UNKNOWN)
+
+
+def canonical_category(name: str) -> str | None:
+    """The catalogue spelling of ``name`` (case-insensitive, spaces and hyphens read as "_"): a
+    category, an alias or "other"; None for anything else."""
+    key = str(name).strip().lower().replace(" ", "_").replace("-", "_")
+    return key if key in _BY_NAME or key in ALIASES or key == OTHER else None
 
 
 def symmetry_order(category: str) -> int:

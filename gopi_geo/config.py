@@ -31,6 +31,37 @@ class ResourceBudget:
 
 RESOURCE_BUDGET = ResourceBudget()
 
+
+@dataclass(frozen=True)
+class ValidationConfig:
+    """Plausibility of the inputs (``gopi_geo.validate``; the table is docs/reliability.md). Beyond an
+    *error* bound the input is refused (GopiInputError naming the field); beyond a *warning* bound the
+    placement is made but comes back with the warning in ``Placement.warnings`` and feasible=False.
+    The benchmark's cases and real captures are far inside every bound (roll within 2 degrees, FOV
+    43-75 degrees, at least 67 % valid depth outside M, furniture 0.5-2.3 m)."""
+
+    max_depth_median: float = MAX_DEPTH_M  # m, error: the median positive depth is beyond the indoor range
+    # (depth in the wrong unit: millimetres saved as metres, a constant 1 km, noise over the PNG range)
+    min_fov_deg: float = 10.0  # error: a field of view narrower than this (focal length >> image size)
+    max_fov_deg: float = 160.0  # error: wider than this (a focal length of a few pixels, fy = 1e-9)
+    max_focal_ratio: float = 2.0  # error: fx / fy (or fy / fx) beyond this: pixels are about square
+    principal_margin: float = 0.0  # share of the image size the principal point may lie outside it (error beyond)
+    max_roll_deg: float = 30.0  # warning: the image's up is this far from world +z about the optical axis
+    # (a camera rolled 90 degrees or upside down: the pose is likely wrong)
+    roll_min_horizontal: float = 0.17  # the roll is measured only when world up is off the optical axis by
+    # more than this sine (about 10 degrees): a camera looking straight down has no roll
+    min_valid_pixels: int = 500  # error: fewer valid depth pixels outside M than this ...
+    min_valid_share: float = 0.01  # ... or than this share of the pixels outside M
+    warn_valid_share: float = 0.25  # warning: less valid depth outside M than this share
+    min_furniture_points: int = 30  # error: a fused furniture cloud of fewer points (1 cm grid)
+    min_furniture_size: float = 0.05  # m, error: the furniture's largest side is shorter than this
+    max_furniture_size: float = 6.0  # m, error: a side longer than this does not fit in a room
+    max_furniture_height: float = 4.0  # m, error: taller than any room
+    category_size_factor: float = 2.0  # warning: the largest side is outside the category's typical
+    # range (categories.TYPICAL_SIZE) widened by this factor either way
+    max_view_extent_ratio: float = 2.0  # warning: a view's points span this many times more (or less)
+    # than the median of the views (a view inconsistent with the others)
+
 # ----------------------------------------------------------------------------- loading
 FUSION_VOXEL = 0.01  # m, grid of the furniture prior's fused points (the paper's 1 cm)
 EXPORT_VOXEL = 0.02  # m, grid of the scene points written to a GLB (as the placer keeps them)
@@ -309,5 +340,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["MAX_DEPTH_M", "ResourceBudget", "RESOURCE_BUDGET", "FUSION_VOXEL", "EXPORT_VOXEL", "MASK_MODES", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["MAX_DEPTH_M", "ResourceBudget", "RESOURCE_BUDGET", "ValidationConfig", "FUSION_VOXEL", "EXPORT_VOXEL", "MASK_MODES", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

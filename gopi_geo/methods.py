@@ -22,7 +22,9 @@ from functools import lru_cache
 from typing import Callable
 
 from .errors import GopiInputError
+from .config import SceneConfig
 from .types import FurniturePrior, Placement, SceneObservation
+from .validate import check_inputs, warnings_from_fallbacks
 
 Method = Callable[..., Placement]
 ENTRY_POINT_GROUP = "gopi_geo.methods"
@@ -99,9 +101,18 @@ def run_method(name: str, scene: SceneObservation, furniture: FurniturePrior, *,
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise GopiInputError("seed", f"must be an integer >= 0, got {seed!r}")
     fn = get_method(name)
+    if not isinstance(scene, SceneObservation):
+        raise GopiInputError("scene", f"expected a SceneObservation, got {type(scene).__name__}")
+    if not isinstance(furniture, FurniturePrior):
+        raise GopiInputError("furniture", f"expected a FurniturePrior, got {type(furniture).__name__}")
+    warnings = check_inputs(scene, furniture)  # implausible input: an error here, or a warning on the result
     t0 = time.perf_counter()
     out = fn(scene, furniture, seed=seed, k=k, config=config, weights=weights)
     if not isinstance(out, Placement):
         raise GopiInputError(f"method {name}", f"returned {type(out).__name__}, not a Placement")
     out.timing_s.setdefault("total", time.perf_counter() - t0)  # every placement reports its time
+    h = (getattr(config, "scene", None) or SceneConfig()).support.default_camera_height
+    out.warnings = list(out.warnings) + warnings + warnings_from_fallbacks(out.fallbacks, h)
+    if out.warnings:
+        out.feasible = False  # an untrustworthy result is never feasible
     return out

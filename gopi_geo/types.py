@@ -19,6 +19,7 @@ import numpy as np
 
 from .camera import Camera, as_array, check_intrinsics, check_rigid  # noqa: F401  (re-exported)
 from .config import MAX_DEPTH_M
+from .validate import check_depth_unit
 from .errors import GopiInputError
 from .transforms import rot_z, wrap_angle  # noqa: F401  (re-exported)
 
@@ -126,6 +127,7 @@ class SceneObservation:
         depth = np.array(self.depth, dtype=np.float32)
         if depth.shape != (H, W):
             raise GopiInputError("depth", f"expected shape {H}x{W} (camera size), got {'x'.join(map(str, depth.shape))}")
+        check_depth_unit(depth, "depth")
         mask = np.array(self.mask)
         if mask.shape != (H, W):
             raise GopiInputError("mask", f"expected shape {H}x{W} (camera size), got {'x'.join(map(str, mask.shape))}")
@@ -188,6 +190,7 @@ class FurnitureView:
         depth = np.array(self.depth, dtype=np.float32)
         if depth.shape != (H, W):
             raise GopiInputError("view.depth", f"expected shape {H}x{W}, got {depth.shape}")
+        check_depth_unit(depth, "view.depth")
         finite = np.isfinite(depth)
         if np.any(depth[finite] < 0):
             raise GopiInputError("view.depth", "has negative values")
@@ -306,7 +309,9 @@ class CandidateTrace:
 class Placement:
     """The result of a placement: best pose, score, its checks, top-k alternatives, timings.
 
-    Serialises to and from the case format's ``placement.json``; ``trace`` (the checked candidates,
+    Serialises to and from the case format's ``placement.json``; ``warnings`` (written when there
+    are any) name implausible inputs (``gopi_geo.validate``), and a placement with warnings is never
+    feasible; ``trace`` (the checked candidates,
     a CandidateTrace or None) is kept in memory only, for pictures.
     """
 
@@ -320,6 +325,7 @@ class Placement:
     fallbacks: list = field(default_factory=list)
     extra: dict = field(default_factory=dict)
     trace: CandidateTrace | None = None
+    warnings: list = field(default_factory=list)  # "FIELD: problem" of inputs that make the result untrustworthy
 
     def to_json(self) -> dict:
         d = {
@@ -333,6 +339,8 @@ class Placement:
             "feasible": bool(self.feasible),
             "fallbacks": list(self.fallbacks),
         }
+        if self.warnings:
+            d["warnings"] = [str(w) for w in self.warnings]
         if self.extra:
             d["extra"] = _jsonable(self.extra)
         return d
@@ -351,6 +359,7 @@ class Placement:
             feasible=bool(d.get("feasible", True)),
             fallbacks=list(d.get("fallbacks", [])),
             extra=dict(d.get("extra", {})),
+            warnings=[str(w) for w in d.get("warnings", [])],
         )
 
     def save(self, path) -> None:

@@ -88,7 +88,10 @@ def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz,
         if err:
             failed += 1
             click.echo(f"error: {err}", err=True)
-        elif len(jobs) == 1:
+            continue
+        for w in pl.warnings:
+            click.echo(f"warning: {case_dir}: {w}", err=True)
+        if len(jobs) == 1:
             t = pl.pose.t
             click.echo(f"{Path(case_dir).name}: t = [{t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}] m, yaw = {pl.pose.yaw:.3f} rad, "
                        f"score {pl.score:.3f}, {'feasible' if pl.feasible else 'NOT feasible'}, "

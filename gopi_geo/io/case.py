@@ -15,11 +15,13 @@ from .. import furniture as fur
 from ..config import FUSION_VOXEL
 from ..errors import GopiInputError
 from ..types import SUPPORTS, Camera, FurniturePrior, FurnitureView, Pose, SceneObservation, as_array
+from ..validate import check_category, check_intrinsics
 from .images import read_depth, read_mask, read_rgb, write_depth, write_mask, write_rgb
 from .jsonio import read_json, require, write_json
 from .meshio import read_mesh, read_points, write_mesh, write_points
 
 MESH_NAMES = ("mesh.ply", "mesh.obj", "mesh.glb")
+VIEW_FILES = ("rgb.png", "depth.png", "depth.npy", "mask.png", "camera.json")  # NN_<one of these> in views/
 
 
 @dataclass
@@ -70,10 +72,12 @@ def _camera(d: dict, where: str, T_key: str) -> Camera:
     for k in ("width", "height", "K", T_key):
         require(d, k, where)
     try:
-        return Camera(d["K"], d[T_key], d["width"], d["height"])
+        cam = Camera(d["K"], d[T_key], d["width"], d["height"])
     except GopiInputError as exc:
         field_ = T_key if exc.field == "T_world_from_camera" else exc.field
         raise GopiInputError(f"{where}: {field_}", exc.problem) from None
+    check_intrinsics(cam.K, cam.width, cam.height, f"{where}: K")  # plausible for the image size
+    return cam
 
 
 def _camera_json(cam: Camera, T_key: str) -> dict:
@@ -87,9 +91,11 @@ def _same_size(arr: np.ndarray, cam: Camera, path: Path) -> None:
 
 
 def _depth_path(folder: Path, stem: str) -> Path:
-    for p in (folder / f"{stem}.png", folder / f"{stem}.npy"):
-        if p.is_file():
-            return p
+    found = [p for p in (folder / f"{stem}.png", folder / f"{stem}.npy") if p.is_file()]
+    if len(found) == 2:  # no silent choice between two depth maps
+        raise GopiInputError(str(folder / f"{stem}.npy"), f"both {stem}.png and {stem}.npy exist: keep one of them")
+    if found:
+        return found[0]
     raise GopiInputError(str(folder / f"{stem}.png"), f"file is missing (nor {stem}.npy)")
 
 
@@ -114,6 +120,11 @@ def load_views(views_dir) -> list[FurnitureView]:
     """Read furniture/views/NN_{rgb.png, depth.png|npy, mask.png (optional), camera.json}, NN = 00, 01, ..."""
     d = Path(views_dir)
     ids = sorted({p.name.split("_", 1)[0] for p in d.glob("*_camera.json")})
+    orphans = sorted(p.name for p in d.glob("*_*") if p.is_file() and p.name.split("_", 1)[0] not in ids
+                     and p.name.split("_", 1)[1] in VIEW_FILES)
+    if orphans:  # a view without its camera would be skipped silently
+        i = orphans[0].split("_", 1)[0]
+        raise GopiInputError(str(d / f"{i}_camera.json"), f"file is missing (the view {i} has {', '.join(o for o in orphans if o.startswith(i + '_'))})")
     views = []
     for i in ids:
         cam = _camera(read_json(d / f"{i}_camera.json"), str(d / f"{i}_camera.json"), "T_object_from_camera")
@@ -144,8 +155,12 @@ def load_furniture(furniture_dir, voxel_size: float = FUSION_VOXEL) -> Furniture
         raise GopiInputError(f"{meta_path}: support", f"must be 'floor' or 'ceiling', got {support!r}")
     if not isinstance(category, str) or not category:
         raise GopiInputError(f"{meta_path}: category", f"must be a non-empty string, got {category!r}")
+    category = check_category(category, f"{meta_path}: category")  # the catalogue's spelling, or "other"
     name = str(meta.get("name", ""))
-    mesh_path = next((d / n for n in MESH_NAMES if (d / n).is_file()), None)
+    meshes = [d / n for n in MESH_NAMES if (d / n).is_file()]
+    if len(meshes) > 1:
+        raise GopiInputError(str(meshes[1]), f"several meshes ({', '.join(m.name for m in meshes)}): keep one of them")
+    mesh_path = meshes[0] if meshes else None
     mesh = read_mesh(mesh_path) if mesh_path else None
     views = load_views(d / "views") if (d / "views").is_dir() else []
     if views:

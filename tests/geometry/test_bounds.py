@@ -56,8 +56,13 @@ def test_depth_beyond_the_maximum_indoor_range_is_no_reading(scene):
     s = SceneObservation(scene.rgb, d, scene.mask, scene.camera)
     assert s.depth[0, :10].tolist() == [0.0] * 10 and s.depth[1, :10].tolist() == [MAX_DEPTH_M] * 10
     assert d[0, 0] == np.float32(MAX_DEPTH_M + 0.01)  # the caller's array is untouched
-    with pytest.raises(GopiInputError, match="no valid depth outside the mask"):
+    with pytest.raises(GopiInputError, match=r"^depth: median depth 65.54 m is beyond the 15 m indoor range"):
         SceneObservation(scene.rgb, np.full(d.shape, 65.535, np.float32), scene.mask, scene.camera)
+    d = np.zeros(d.shape, np.float32)
+    d[scene.mask] = 2.0  # the only readings are inside M
+    d[0, :3] = 20.0
+    with pytest.raises(GopiInputError, match="^depth: no valid depth outside the mask$"):
+        SceneObservation(scene.rgb, d, scene.mask, scene.camera)
 
 
 def test_points_outside_the_working_volume_are_dropped(scene):

@@ -66,7 +66,7 @@ def test_mesh_and_points_furniture(tmp_path, scene, cube_mesh):
     assert m.mesh is not None and len(m.mesh.faces) == 12
     np.testing.assert_allclose(m.size, [0.5, 0.5, 0.5], atol=1e-6)
     pts = np.random.default_rng(0).uniform(-0.2, 0.2, (300, 3))
-    save_case(Case(scene, furniture.from_points(pts, None, "lamp", "ceiling", None)), tmp_path / "p")
+    save_case(Case(scene, furniture.from_points(pts, None, "ceiling_lamp", "ceiling", None)), tmp_path / "p")
     p = load_case(tmp_path / "p").furniture
     assert p.support == "ceiling" and p.mesh is None
     np.testing.assert_allclose(np.sort(p.points, 0), np.sort(pts, 0))
