@@ -363,9 +363,10 @@ class Placement:
         )
 
     def save(self, path) -> None:
-        """Write ``placement.json`` to ``path``."""
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(self.to_json(), indent=2))
+        """Write ``placement.json`` to ``path`` atomically (temporary file, fsync, rename: never a torn file)."""
+        from .io.atomic import atomic_write_text
+
+        atomic_write_text(path, json.dumps(self.to_json(), indent=2))
 
     @classmethod
     def load(cls, path) -> "Placement":

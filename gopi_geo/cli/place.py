@@ -1,13 +1,30 @@
-"""`gopi-geo place`: one process places many cases (library and model loading paid once)."""
+"""`gopi-geo place`: one process places many cases (library and model loading paid once).
+
+A batch survives its cases (docs/reliability.md): each case is isolated (bad input, an exception, a
+crashed or timed-out worker becomes that case's record, never the batch's end); outputs are written
+atomically (temporary file, fsync, rename), a failed case removes its stale outputs and leaves
+``NAME.error.json``; output names cannot collide (the case folder's name, or its path relative to
+the cases' common root when two names are alike); ``--resume`` skips cases whose placement is
+complete; SIGINT finishes the cases being placed and writes the summary. Exit status: 0 every case
+placed (feasible or not), 1 some failed, 2 none placed, 130 interrupted.
+"""
 from __future__ import annotations
 
+import json
+import os
+import signal
 import time
 from pathlib import Path
 
 import click
 
-from ..config import MASK_MODES, CandidateConfig
+from ..config import MASK_MODES, RESOURCE_BUDGET, CandidateConfig
+from ..io.atomic import atomic_write, atomic_write_text
 from ..methods import available_methods
+
+PLACED, INFEASIBLE, BAD_INPUT, CRASHED, SKIPPED, NOT_RUN = "placed", "infeasible", "bad input", "crashed", "skipped", "not run"
+OK_STATUSES = (PLACED, INFEASIBLE, SKIPPED)
+DEFAULT_TIMEOUT_S = 6 * RESOURCE_BUDGET.max_seconds  # s per case: well past the budget, a case is stuck
 
 
 def _error_line(case_dir, err: str) -> str:
@@ -15,44 +32,237 @@ def _error_line(case_dir, err: str) -> str:
     return err if str(case_dir) in err else f"{case_dir}: {err}"
 
 
-def _place_one(args):
-    """Place one case; returns (case_dir, placement or None, error line or None)."""
+# ----------------------------------------------------------------------------- outputs
+def outputs_of(out_path: Path, viz: bool, glb: bool) -> list[Path]:
+    """The files a case writes: its placement json, and the picture / GLB when asked for."""
+    out = Path(out_path)
+    return [out] + ([out.with_suffix(".png")] if viz else []) + ([out.with_suffix(".glb")] if glb else [])
+
+
+def error_path(out_path: Path) -> Path:
+    return Path(out_path).with_suffix(".error.json")
+
+
+def is_complete(out_path: Path, method: str, viz: bool, glb: bool) -> bool:
+    """True when the case's outputs exist and its placement json is a whole placement by ``method``."""
+    if not all(p.is_file() for p in outputs_of(out_path, viz, glb)):
+        return False
+    try:
+        d = json.loads(Path(out_path).read_text())
+    except (OSError, ValueError):
+        return False
+    return isinstance(d, dict) and "pose" in d and d.get("method") == method
+
+
+def output_names(cases: list[Path]) -> list[str]:
+    """Output stems (relative paths without suffix) that cannot collide: the case folders' names when
+    they are distinct, else every case's path relative to the common root of their parent folders."""
+    res = [Path(os.path.abspath(c)) for c in cases]
+    names = [r.name or "case" for r in res]
+    if len(set(names)) == len(names):
+        return names
+    root = Path(os.path.commonpath([str(r.parent) for r in res]))
+    return [str(r.relative_to(root)) for r in res]
+
+
+# ----------------------------------------------------------------------------- one case
+def _record(case_dir, status, out=None, error=None, pl=None, seconds=0.0) -> dict:
+    r = {"case": str(case_dir), "status": status, "out": None if out is None else str(out), "error": error,
+         "warnings": [] if pl is None else list(pl.warnings), "seconds": round(float(seconds), 3)}
+    if pl is not None:
+        t = pl.pose.t
+        r["line"] = (f"{Path(case_dir).name}: t = [{t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}] m, yaw = {pl.pose.yaw:.3f} rad, "
+                     f"score {pl.score:.3f}, {'feasible' if pl.feasible else 'NOT feasible'}, "
+                     f"{len(pl.alternatives)} alternatives, {pl.timing_s['total'] * 1000:.0f} ms -> {out}")
+    return r
+
+
+def _remove_stale(out_path: Path, viz: bool, glb: bool) -> None:
+    for p in outputs_of(out_path, True, True):  # whatever an earlier run wrote for this case
+        try:
+            p.unlink()
+        except FileNotFoundError:
+            pass
+
+
+def _place_work(args) -> dict:
+    """Place one case and write its outputs (atomically, the placement json last: its presence means
+    complete); returns its record. Raises whatever goes wrong (``_place_one`` catches)."""
     case_dir, method, k, seed, weights, mask, out_path, viz, glb = args
-    from ..errors import GopiInputError
+    from ..config import CandidateConfig, PlacerConfig
     from ..io import load_case
     from ..methods import run_method
 
     t0 = time.perf_counter()
+    out_path = Path(out_path)
+    case = load_case(case_dir)
+    t_load = time.perf_counter() - t0
+    config = PlacerConfig(candidates=CandidateConfig(mask=mask))
+    pl = run_method(method, case.scene, case.furniture, seed=seed, k=k, config=config, weights=weights)
+    pl.timing_s["load"] = t_load
+    pl.timing_s["with_load"] = time.perf_counter() - t0
     try:
-        case = load_case(case_dir)
-        t_load = time.perf_counter() - t0
-        from ..config import CandidateConfig, PlacerConfig
-
-        config = PlacerConfig(candidates=CandidateConfig(mask=mask))
-        pl = run_method(method, case.scene, case.furniture, seed=seed, k=k, config=config, weights=weights)
-        pl.timing_s["load"] = t_load
-        pl.timing_s["with_load"] = time.perf_counter() - t0
-        pl.save(out_path)
         if viz:
             from ..viz import plot_placement
 
-            plot_placement(case.scene, case.furniture, pl, Path(out_path).with_suffix(".png"))
+            atomic_write(out_path.with_suffix(".png"), lambda p: plot_placement(case.scene, case.furniture, pl, p))
         if glb:
             from ..export import export_glb
 
-            export_glb(case.scene, case.furniture, pl.pose, Path(out_path).with_suffix(".glb"))
-        pl.trace = None  # not sent back between processes
-        return str(case_dir), pl, None
+            atomic_write(out_path.with_suffix(".glb"), lambda p: export_glb(case.scene, case.furniture, pl.pose, p))
+        atomic_write_text(out_path, json.dumps(pl.to_json(), indent=2))
+    except OSError as exc:
+        raise OSError(f"cannot write {out_path}: {exc}") from None
+    pl.trace = None  # not sent back between processes
+    try:
+        error_path(out_path).unlink()
+    except FileNotFoundError:
+        pass
+    return _record(case_dir, PLACED if pl.feasible else INFEASIBLE, out_path, None, pl, time.perf_counter() - t0)
+
+
+def _place_one(args) -> dict:
+    """Place one case; returns its record (status placed / infeasible / bad input / crashed). Never
+    raises an Exception: every failure is the record's error, and its stale outputs are removed."""
+    from ..errors import GopiInputError
+
+    t0 = time.perf_counter()
+    try:
+        return _place_work(args)
     except GopiInputError as exc:
-        return str(case_dir), None, _error_line(case_dir, str(exc))
+        status, err = BAD_INPUT, _error_line(args[0], str(exc))
+    except Exception as exc:  # noqa: BLE001  (isolation: any failure, MemoryError included, is this case's record)
+        status, err = CRASHED, _error_line(args[0], f"{type(exc).__name__}: {exc}")
+    return _fail(args, status, err, time.perf_counter() - t0)
+
+
+def _fail(args, status: str, err: str, seconds: float) -> dict:
+    """The record of a failed case; its stale outputs go, an error record takes their place."""
+    case_dir, method, out_path, viz, glb = args[0], args[1], Path(args[6]), args[7], args[8]
+    rec = _record(case_dir, status, None, err, None, seconds)
+    try:
+        _remove_stale(out_path, viz, glb)
+        atomic_write_text(error_path(out_path), json.dumps(dict(rec, method=method), indent=2))
+    except OSError:
+        pass  # an unwritable output folder: the record still reaches the summary
+    return rec
+
+
+class _Timeout(BaseException):  # not an Exception: _place_one must not catch it
+    pass
+
+
+def _place_in_process(job, timeout: float) -> dict:
+    """``_place_one`` in this process, stopped after ``timeout`` seconds (0: never) by SIGALRM."""
+    if not timeout or not hasattr(signal, "setitimer"):
+        return _place_one(job)
+
+    def _alarm(signum, frame):
+        raise _Timeout()
+
+    old = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, timeout)
+    t0 = time.perf_counter()
+    try:
+        return _place_one(job)
+    except _Timeout:
+        return _fail(job, CRASHED, _error_line(job[0], f"exceeded the {timeout:g} s time limit"), time.perf_counter() - t0)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
+# ----------------------------------------------------------------------------- workers
+def _worker(conn) -> None:
+    """A worker process: places the jobs it is sent until it gets None. SIGINT is the parent's."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        try:
+            job = conn.recv()
+        except EOFError:
+            return
+        if job is None:
+            return
+        conn.send(_place_one(job))
+
+
+def _run_workers(jobs: list, workers: int, timeout: float, stop, on_result) -> None:
+    """Place ``jobs`` on ``workers`` processes; a worker that dies or overruns ``timeout`` seconds is
+    replaced and its case recorded as crashed. ``stop()`` True: no new case is started."""
+    import multiprocessing as mp
+    from multiprocessing.connection import wait
+
+    ctx = mp.get_context("spawn")
+    pool: list[dict] = []
+
+    def start():
+        parent, child = ctx.Pipe()
+        p = ctx.Process(target=_worker, args=(child,), daemon=True)
+        p.start()
+        child.close()
+        return {"proc": p, "conn": parent, "job": None, "t0": 0.0}
+
+    todo = list(range(len(jobs)))
+    try:
+        for _ in range(min(workers, len(jobs))):
+            pool.append(start())
+        while True:
+            for w in pool:
+                if w["job"] is None and todo and not stop():
+                    w["job"], w["t0"] = todo.pop(0), time.perf_counter()
+                    w["conn"].send(jobs[w["job"]])
+            busy = [w for w in pool if w["job"] is not None]
+            if not busy:
+                break
+            ready = wait([w["conn"] for w in busy] + [w["proc"].sentinel for w in busy], timeout=0.2)
+            for i, w in enumerate(pool):
+                if w["job"] is None:
+                    continue
+                j, dt = w["job"], time.perf_counter() - w["t0"]
+                failure = None
+                if w["conn"] in ready:
+                    try:
+                        on_result(j, w["conn"].recv())
+                        w["job"] = None
+                        continue
+                    except (EOFError, OSError):
+                        w["proc"].join(timeout=5)
+                        failure = f"the worker process died (exit code {w['proc'].exitcode})"
+                elif not w["proc"].is_alive():
+                    failure = f"the worker process died (exit code {w['proc'].exitcode})"
+                elif timeout and dt > timeout:
+                    failure = f"exceeded the {timeout:g} s time limit"
+                if failure:
+                    w["proc"].kill()
+                    w["proc"].join()
+                    on_result(j, _fail(jobs[j], CRASHED, _error_line(jobs[j][0], failure), dt))
+                    pool[i] = start()
+    finally:
+        for w in pool:
+            try:
+                w["conn"].send(None)
+            except (OSError, ValueError):
+                pass
+        for w in pool:
+            w["proc"].join(timeout=5)
+            if w["proc"].is_alive():
+                w["proc"].kill()
+
+
+# ----------------------------------------------------------------------------- the command
+def _summary(records: list[dict]) -> dict:
+    by = {s: [r["case"] for r in records if r["status"] == s] for s in (PLACED, INFEASIBLE, SKIPPED, BAD_INPUT,
+                                                                         CRASHED, NOT_RUN)}
+    return {"counts": {s: len(v) for s, v in by.items()}, "cases": {s: v for s, v in by.items() if v},
+            "records": records}
 
 
 @click.command("place")
 @click.argument("cases", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--method", default="geo+scorer", show_default=True, type=click.Choice(available_methods()),
               help="registered placement method")
-@click.option("--out-dir", type=click.Path(path_type=Path, file_okay=False), help="write DIR/<case-name>.json per case")
-@click.option("--out", type=click.Path(path_type=Path, dir_okay=False), help="output file for a single case")
+@click.option("--out-dir", type=click.Path(path_type=Path), help="write DIR/<case-name>.json per case")
+@click.option("--out", type=click.Path(path_type=Path), help="output file for a single case")
 @click.option("--k", default=None, type=click.IntRange(1), help="alternatives to return (default: the method's, 5)")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0))
 @click.option("--weights", type=click.Path(path_type=Path, dir_okay=False), envvar="GOPI_GEO_WEIGHTS",
@@ -63,38 +273,101 @@ def _place_one(args):
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1), help="processes")
 @click.option("--viz/--no-viz", default=False, help="also write a picture per case (.png next to the .json)")
 @click.option("--glb/--no-glb", default=False, help="also write the placed scene as a GLB (.glb next to the .json)")
-def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb):
-    """Place the furniture of each case folder CASES; writes placement.json files."""
+@click.option("--resume/--no-resume", default=False, help="skip cases whose outputs are complete (same method)")
+@click.option("--timeout", default=DEFAULT_TIMEOUT_S, show_default=True, type=click.FloatRange(0),
+              help="seconds per case before it is stopped and recorded as crashed (0: no limit)")
+def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb, resume, timeout):
+    """Place the furniture of each case folder CASES; writes placement.json files.
+
+    Exit status: 0 every case placed (feasible or not), 1 some failed, 2 none placed, 130 interrupted."""
     from ..errors import GopiInputError
 
     if out is not None and (len(cases) != 1 or out_dir is not None):
         raise GopiInputError("--out", "is for a single case; use --out-dir for several")
     if out is None and out_dir is None:
         raise GopiInputError("--out-dir", "give --out-dir DIR (or --out FILE for one case)")
+    if out is not None and out.is_dir():
+        raise GopiInputError("--out", f"{out} is a directory: give a file name such as {out / 'placement.json'}")
+    if out_dir is not None:
+        if out_dir.exists() and not out_dir.is_dir():
+            raise GopiInputError("--out-dir", f"{out_dir} is a file, not a directory")
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise GopiInputError("--out-dir", f"cannot create {out_dir} ({exc.strerror or exc})") from None
     w = None if weights is None else str(weights)
-    jobs = [(c, method, k, seed, w, mask, out if out is not None else Path(out_dir) / f"{Path(c).name}.json", viz, glb)
-            for c in cases]
+    uniq = list(dict.fromkeys(Path(os.path.abspath(c)) for c in cases))  # the same case twice: once
+    cases = [next(c for c in cases if Path(os.path.abspath(c)) == u) for u in uniq]
+    outs = [out] if out is not None else [out_dir / f"{n}.json" for n in output_names(cases)]
+    jobs = [(c, method, k, seed, w, mask, o, viz, glb) for c, o in zip(cases, outs)]
+    records: list = [None] * len(jobs)
+    todo = []
+    for i, job in enumerate(jobs):
+        if resume and is_complete(job[6], method, viz, glb):
+            records[i] = _record(job[0], SKIPPED, job[6])
+        else:
+            todo.append(i)
+
+    interrupted = []
+
+    def on_sigint(signum, frame):
+        if not interrupted:
+            click.echo("interrupted: finishing the cases being placed, then the summary (Ctrl-C again to abort)", err=True)
+            interrupted.append(True)
+        else:
+            raise KeyboardInterrupt
+
     from tqdm import tqdm
 
-    if workers > 1 and len(jobs) > 1:
-        import multiprocessing as mp
+    bar = tqdm(total=len(todo), desc=method, disable=len(jobs) < 2)
+    old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
+    try:
+        def on_result(i, rec):
+            records[todo[i]] = rec
+            bar.update(1)
 
-        with mp.get_context("spawn").Pool(workers) as pool:
-            results = list(tqdm(pool.imap(_place_one, jobs), total=len(jobs), desc=method, disable=len(jobs) < 2))
-    else:
-        results = [_place_one(j) for j in tqdm(jobs, desc=method, disable=len(jobs) < 2)]
-    failed = 0
-    for (case_dir, pl, err), job in zip(results, jobs):
-        if err:
-            failed += 1
-            click.echo(f"error: {err}", err=True)
-            continue
-        for w in pl.warnings:
-            click.echo(f"warning: {case_dir}: {w}", err=True)
-        if len(jobs) == 1:
-            t = pl.pose.t
-            click.echo(f"{Path(case_dir).name}: t = [{t[0]:.3f}, {t[1]:.3f}, {t[2]:.3f}] m, yaw = {pl.pose.yaw:.3f} rad, "
-                       f"score {pl.score:.3f}, {'feasible' if pl.feasible else 'NOT feasible'}, "
-                       f"{len(pl.alternatives)} alternatives, {pl.timing_s['total'] * 1000:.0f} ms -> {job[6]}")
-    if failed:
-        raise SystemExit(1 if failed < len(jobs) else 2)
+        if workers > 1 and len(todo) > 1:
+            _run_workers([jobs[i] for i in todo], workers, timeout, lambda: bool(interrupted), on_result)
+        else:
+            for n, i in enumerate(todo):
+                if interrupted:
+                    break
+                on_result(n, _place_in_process(jobs[i], timeout))
+    finally:
+        bar.close()
+        if old is not None:
+            signal.signal(signal.SIGINT, old)
+    records = [r if r is not None else _record(j[0], NOT_RUN, error=f"{j[0]}: not run (interrupted)")
+               for r, j in zip(records, jobs)]
+
+    for r in records:
+        if r["error"] and r["status"] != NOT_RUN:
+            click.echo(f"error: {r['error']}", err=True)
+        for wn in r["warnings"]:
+            click.echo(f"warning: {r['case']}: {wn}", err=True)
+        if len(jobs) == 1 and r.get("line"):
+            click.echo(r["line"])
+    summary = _summary(records)
+    c = summary["counts"]
+    if len(jobs) > 1 or interrupted:
+        click.echo(f"summary: {c[PLACED]} placed, {c[INFEASIBLE]} infeasible, {c[SKIPPED]} skipped (complete), "
+                   f"{c[BAD_INPUT]} bad input, {c[CRASHED]} crashed, {c[NOT_RUN]} not run, of {len(jobs)}", err=True)
+        for s in (INFEASIBLE, BAD_INPUT, CRASHED, NOT_RUN):
+            for case in summary["cases"].get(s, []):
+                click.echo(f"  {s}: {case}", err=True)
+    if out_dir is not None and len(jobs) > 1:
+        try:
+            atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2))
+        except OSError as exc:
+            click.echo(f"error: cannot write {out_dir / 'summary.json'}: {exc}", err=True)
+    n_ok = sum(r["status"] in OK_STATUSES for r in records)
+    if interrupted:
+        raise SystemExit(130)
+    if n_ok < len(records):
+        raise SystemExit(1 if n_ok else 2)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
