@@ -292,14 +292,17 @@ class CandidateConfig:
 class HeuristicWeights:
     """Weights of the ``geo`` ranking score (``placer.ranking.heuristic_score``), chosen on val."""
 
-    fit: float = 3.0  # fit to M: (1 - mask_fit_share) * fit_iou + mask_fit_share * mask_fit
-    mask_fit_share: float = 0.5  # the mask prior's share of the fit term (chosen on the val splits of both presets)
+    # chosen on the val splits of both presets (bench/choose_heuristic.py: the smallest mean label
+    # distance of the pick over the hard and the f3d-v1 val candidates; was fit 3, mask_fit_share 0.5,
+    # back_to_wall 0.6, axis 1: a quarter of the hard targets stand off the room axes)
+    fit: float = 1.5  # fit to M: (1 - mask_fit_share) * fit_iou + mask_fit_share * mask_fit
+    mask_fit_share: float = 0.25  # the mask prior's share of the fit term
     feasible: float = 1.5  # bonus when every check passes
     per_failed_check: float = 0.5  # malus per failed check
-    back_to_wall: float = 0.6  # wall-backed categories: exp(-back gap / back_to_wall_scale)
+    back_to_wall: float = 1.0  # wall-backed categories: exp(-back gap / back_to_wall_scale)
     back_to_wall_scale: float = 0.15  # m, decay of the back-to-wall term
     faces_camera: float = 0.25  # front turned toward the camera (furniture is seen from the front)
-    axis: float = 1.0  # cos(4 (yaw - room yaw)): on a room axis
+    axis: float = 0.25  # cos(4 (yaw - room yaw)): on a room axis
     ahead_free: float = 0.2  # share of free floor in front (non-seats)
     faces_furniture: float = 0.5  # seats: share of blocked floor in front
     furniture_front_back: float = 1.0  # seats: furniture ahead minus furniture behind

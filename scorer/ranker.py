@@ -131,12 +131,17 @@ class RankerEnsemble:
     ensemble's model score; ``heuristic_blend`` then works as in LearnedRanker. Members keep their
     own feature configuration (say, one with the wide room context and one without): the candidates'
     features are extracted once, with ``features.common_config`` of theirs, and each member reads
-    its own view (``features.feature_view``). The members' own heuristic blends are not used."""
+    its own view (``features.feature_view``). The members' own heuristic blends are not used.
+    ``weights`` (one per member, default equal; normalised to sum 1) weight the mean."""
 
-    def __init__(self, members, heuristic_blend: float = 0.0):
+    def __init__(self, members, heuristic_blend: float = 0.0, weights=None):
         self.members = list(members)
         if len(self.members) < 1 or not all(isinstance(m, LearnedRanker) for m in self.members):
             raise GopiInputError("members", "a ranker ensemble needs one or more LearnedRanker members")
+        w = np.ones(len(self.members)) if weights is None else np.asarray(weights, dtype=np.float64)
+        if w.shape != (len(self.members),) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+            raise GopiInputError("weights", f"need {len(self.members)} non-negative member weights, got {weights!r}")
+        self.weights = w / w.sum()
         self.features = common_config(m.features for m in self.members)
         self.heuristic_blend = heuristic_blend
 
@@ -144,8 +149,8 @@ class RankerEnsemble:
         """(N,) mean over the members of their model scores standardised within each case: X (N, D)
         and P (N, K, C) in ``self.features`` layout, ``groups`` (N,) case ids (default: one case)."""
         groups = np.zeros(len(X), np.int64) if groups is None else np.asarray(groups)
-        return np.mean([group_standardise(m.model_scores(*feature_view(X, P, self.features, m.features)), groups)
-                        for m in self.members], axis=0)
+        return np.average([group_standardise(m.model_scores(*feature_view(X, P, self.features, m.features)), groups)
+                           for m in self.members], axis=0, weights=self.weights)
 
     def score_candidates(self, cs, heuristic: np.ndarray | None = None) -> np.ndarray:
         """(N,) scores of a placer CandidateSet, higher is better (``LearnedRanker.score_candidates``)."""
@@ -160,7 +165,7 @@ class RankerEnsemble:
         path.parent.mkdir(parents=True, exist_ok=True)
         torch.save({"kind": "RankerEnsemble", "members": [m.model.state() for m in self.members]}, path)
         _write_meta(path, {"model": "RankerEnsemble", "features": self.features.to_json(),
-                           "heuristic_blend": self.heuristic_blend,
+                           "heuristic_blend": self.heuristic_blend, "weights": self.weights.tolist(),
                            "members": [{"model": type(m.model).__name__, "features": m.features.to_json()}
                                        for m in self.members]})
 
@@ -180,7 +185,7 @@ class RankerEnsemble:
         members = [LearnedRanker(_model_kind(m.get("model"), path).from_state(state, str(path)),
                                  FeatureConfig.from_json(m["features"]))
                    for state, m in zip(blob["members"], meta["members"])]
-        return cls(members, float(meta.get("heuristic_blend", 0.0)))
+        return cls(members, float(meta.get("heuristic_blend", 0.0)), meta.get("weights"))
 
 
 def load_ranker(path):

@@ -243,19 +243,22 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
     """Average trained MEMBERS (scorer.pt / gb_ranker.pkl files; their scores standardised within each
     case) into one ranker and choose its heuristic blend on DATA's val split, as `train scorer`
     does for one model; the candidates are collected once (cached beside OUT) with the features
-    all members can read."""
+    all members can read. Each file weighs alike: an ensemble file's members share its weight."""
     import json
 
     from ..errors import GopiInputError
 
-    from ..scorer.ranker import LearnedRanker, RankerEnsemble, load_ranker
+    from ..scorer.ranker import RankerEnsemble, load_ranker
     from ..scorer.train import choose_blend
 
-    loaded = [load_ranker(p) for p in members]
-    if not all(isinstance(r, LearnedRanker) for r in loaded):
-        raise click.UsageError("every member must be a single ranker (scorer.pt / gb_ranker.pkl), not an ensemble")
+    # each MEMBERS file counts alike; an ensemble's own members share its weight (by theirs)
+    loaded, weights = [], []
+    for r in (load_ranker(p) for p in members):
+        parts = list(zip(r.members, r.weights)) if isinstance(r, RankerEnsemble) else [(r, 1.0)]
+        loaded += [m for m, _ in parts]
+        weights += [float(w) for _, w in parts]
     try:  # members that cannot share one candidate collection (``features.common_config``)
-        ens = RankerEnsemble(loaded)
+        ens = RankerEnsemble(loaded, weights=weights)
     except GopiInputError as e:
         raise click.UsageError(str(e)) from None
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -264,6 +267,7 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
     ens.save(out)
     click.echo(f"ensemble of {len(loaded)}: heuristic_blend {ens.heuristic_blend} " + ", ".join(
         f"{b}: dist {m['mean_pick_dist']:.4f} yaw {100 * m['yaw@10']:.1f}" for b, m in table.items()))
-    report = {"members": [str(p) for p in members], "heuristic_blend": ens.heuristic_blend, "blends": table}
+    report = {"members": [str(p) for p in members], "weights": ens.weights.tolist(), "heuristic_blend": ens.heuristic_blend,
+              "blends": table}
     Path(str(out.with_suffix("")) + "_report.json").write_text(json.dumps(report, indent=2))
     click.echo(f"wrote {out}")

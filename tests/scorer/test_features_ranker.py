@@ -331,6 +331,15 @@ def test_ranker_ensemble_averages_standardised_members_and_round_trips(tmp_path,
     np.testing.assert_array_equal(back.score_candidates(cs, heuristic=h), ens.score_candidates(cs, heuristic=h))
     with pytest.raises(GopiInputError, match="load_ranker"):
         LearnedRanker.load(tmp_path / "e.pt")
+    # member weights: a weighted mean of the standardised scores, kept through save / load
+    w3 = RankerEnsemble([a, b], weights=[3.0, 1.0])
+    np.testing.assert_allclose(w3.weights, [0.75, 0.25])
+    np.testing.assert_allclose(w3.score_candidates(cs), 0.75 * standardise(a.score_candidates(cs))
+                               + 0.25 * standardise(b.score_candidates(cs)), atol=1e-12)
+    w3.save(tmp_path / "w3.pt")
+    np.testing.assert_allclose(load_ranker(tmp_path / "w3.pt").weights, [0.75, 0.25])
+    with pytest.raises(GopiInputError, match="weights"):
+        RankerEnsemble([a, b], weights=[1.0, -1.0])
 
 
 def test_ranker_ensemble_rejects_members_that_cannot_share_features(backed):
@@ -376,9 +385,13 @@ def test_train_ensemble_cli_chooses_a_blend_and_select_reads_the_ensemble(tmp_pa
                                     "--n-val", "2", "--out", str(tmp_path / "sel")])
     assert res.exit_code == 0, res.output
     assert str(out) in json.loads((tmp_path / "sel" / "report.json").read_text())["rankers"]
+    # an ensemble file is one member: its two members share its half of the weight
     res = CliRunner().invoke(main, ["train", "ensemble", str(out), str(tmp_path / "wide.pt"), "--data", str(TINY),
                                     "--n-val", "2", "--out", str(tmp_path / "ens2" / "scorer.pt")])
-    assert res.exit_code == 2 and "not an ensemble" in res.output
+    assert res.exit_code == 0, res.output
+    ens2 = load_ranker(tmp_path / "ens2" / "scorer.pt")
+    assert len(ens2.members) == 3
+    np.testing.assert_allclose(ens2.weights, [0.25, 0.25, 0.5])
 
 
 def test_fit_models_separate_wide_gives_the_wide_rows_their_own_encoder(tmp_path):
