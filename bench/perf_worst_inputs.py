@@ -147,11 +147,39 @@ def _both_depths(case: Path) -> None:
     np.save(case / "scene" / "depth.npy", _depth_mm(case).astype(np.float32) / 1000.0)
 
 
+def _noise_in_range(case: Path) -> None:
+    """Uniform noise over the indoor range (0.1-15 m): passes every depth check, the worst cloud."""
+    rng = np.random.default_rng(1)
+    _write_png16(rng.integers(100, 15001, _depth_mm(case).shape), case / "scene" / "depth.png")
+
+
+def _far_share(share: float):
+    def f(case: Path) -> None:
+        d = _depth_mm(case).copy()
+        far = np.random.default_rng(2).random(d.shape) < share
+        d[far] = 65535
+        _write_png16(d, case / "scene" / "depth.png")
+    return f
+
+
+def _wide_fov(case: Path) -> None:
+    """A 150 degree field of view with noise over the indoor range: points up to 56 m to the side."""
+    cam = _cam(case)
+    f = cam["width"] / 2 / np.tan(np.radians(75.0))
+    cam["K"][0][0] = cam["K"][1][1] = f
+    _set_cam(case, cam)
+    _noise_in_range(case)
+
+
 INPUTS = {
     "example (valid)": lambda case: None,
     "example 1920x1080 (valid)": _resize_1080,
     "uniform-noise depth": _noise,
     "uniform-noise depth 1920x1080": lambda case: (_resize_1080(case), _noise(case)),
+    "noise 0.1-15 m (passes validation)": _noise_in_range,
+    "noise 0.1-15 m 1920x1080": lambda case: (_resize_1080(case), _noise_in_range(case)),
+    "noise 0.1-15 m, 150 deg FOV, 1920x1080": lambda case: (_resize_1080(case), _wide_fov(case)),
+    "45 % of pixels at 65.535 m": _far_share(0.45),
     "all 65.535 m depth": lambda case: _write_png16(np.full(_depth_mm(case).shape, 65535), case / "scene" / "depth.png"),
     "all 65.535 m 1920x1080": lambda case: (_resize_1080(case), _write_png16(
         np.full((1080, 1920), 65535), case / "scene" / "depth.png")),

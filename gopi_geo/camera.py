@@ -45,7 +45,9 @@ def check_rigid(T, name: str, tol: float = 1e-5) -> np.ndarray:
     R = T[:3, :3]
     if not np.allclose(T[3], [0, 0, 0, 1], atol=tol):
         raise GopiInputError(name, f"last row must be [0, 0, 0, 1], got {T[3].tolist()}")
-    if not np.allclose(R.T @ R, np.eye(3), atol=tol) or np.linalg.det(R) < 0:
+    with np.errstate(over="ignore", invalid="ignore"):  # 1e308 entries: not a rotation, no RuntimeWarning
+        rigid = np.allclose(R.T @ R, np.eye(3), atol=tol) and np.linalg.det(R) >= 0
+    if not rigid:
         raise GopiInputError(name, "not a rigid transform: the 3x3 block is not a rotation (orthonormal, det +1)")
     return T
 

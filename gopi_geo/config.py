@@ -53,6 +53,8 @@ class ValidationConfig:
     min_valid_pixels: int = 500  # error: fewer valid depth pixels outside M than this ...
     min_valid_share: float = 0.01  # ... or than this share of the pixels outside M
     warn_valid_share: float = 0.25  # warning: less valid depth outside M than this share
+    max_neighbour_step: float = 0.2  # error: the median relative depth step between horizontally adjacent
+    # valid pixels is larger (noise, not a depth map: uniform noise gives ~1; real and benchmark frames <= 0.01)
     min_furniture_points: int = 30  # error: a fused furniture cloud of fewer points (1 cm grid)
     min_furniture_size: float = 0.05  # m, error: the furniture's largest side is shorter than this
     max_furniture_size: float = 6.0  # m, error: a side longer than this does not fit in a room

@@ -92,6 +92,14 @@ def check_scene(scene, config: ValidationConfig = DEFAULT) -> list[str]:
     need = max(config.min_valid_pixels, int(math.ceil(config.min_valid_share * outside)))
     if n < need:
         raise GopiInputError("depth", f"only {n} valid depth pixel{'s' * (n != 1)} outside the mask (at least {need} needed)")
+    d = scene.depth
+    a, b = d[:, :-1], d[:, 1:]
+    ok = (a > 0) & (b > 0)
+    if ok.any():
+        step = float(np.median(np.abs(a[ok] - b[ok]) / np.minimum(a[ok], b[ok])))
+        if step > config.max_neighbour_step:
+            raise GopiInputError("depth", f"not a depth map: the median relative step between neighbouring pixels is "
+                                          f"{step:.2f} (at most {config.max_neighbour_step:g}): noise?")
     if n < config.warn_valid_share * outside:
         warnings.append(f"depth: only {100.0 * n / outside:.0f} % of the pixels outside the mask have valid depth "
                         f"(under {100 * config.warn_valid_share:.0f} %)")

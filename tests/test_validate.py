@@ -166,3 +166,13 @@ def test_the_case_reader_makes_no_silent_choice(tmp_path):
     (d / "furniture" / "mesh.obj").unlink()
     with pytest.raises(GopiInputError, match=r"scene/camera.json: K: fy = 1e-09 px gives a 180 degree field of view"):
         load_case(d)
+
+
+def test_noise_is_not_a_depth_map(scene):
+    rng = np.random.default_rng(0)
+    noise = rng.uniform(0.1, 15.0, scene.depth.shape).astype(np.float32)  # within the range: only smoothness tells
+    with pytest.raises(GopiInputError, match=r"^depth: not a depth map: the median relative step between neighbouring "
+                                             r"pixels is 0\.\d\d \(at most 0.2\): noise\?$"):
+        check_scene(SceneObservation(scene.rgb, noise, scene.mask, scene.camera))
+    bumpy = scene.depth * (1 + 0.05 * rng.standard_normal(scene.depth.shape)).astype(np.float32)  # 5 % sensor noise
+    assert check_scene(SceneObservation(scene.rgb, bumpy, scene.mask, scene.camera)) == []

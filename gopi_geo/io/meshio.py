@@ -54,9 +54,14 @@ def read_points(path) -> tuple[np.ndarray, np.ndarray | None]:
 
 
 def write_points(points: np.ndarray, colors: np.ndarray, path) -> None:
-    """Write (N, 3) points with (N, 3) uint8 colours as a binary .ply."""
+    """Write (N, 3) points (N >= 1) with (N, 3) uint8 colours as a binary .ply."""
     import trimesh
 
+    P = np.asarray(points, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != 3 or len(P) == 0:
+        raise GopiInputError("points", f"expected a non-empty Nx3 array to write, got shape {P.shape}")
+    if np.shape(colors) != P.shape:
+        raise GopiInputError("colors", f"expected shape {len(P)}x3 (one per point), got {np.shape(colors)}")
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     c = np.concatenate([np.asarray(colors, np.uint8), np.full((len(points), 1), 255, np.uint8)], 1)
     trimesh.PointCloud(np.asarray(points, dtype=np.float64), colors=c).export(path)
