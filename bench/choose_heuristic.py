@@ -19,7 +19,7 @@ from gopi_geo.placer.ranking import heuristic_score
 from gopi_geo.scorer.features import FeatureConfig, feature_names
 from gopi_geo.scorer.train import CandidateData, selection_metrics
 
-GRID = {"fit": (1.5, 2.0, 3.0, 4.0), "mask_fit_share": (0.25, 0.5, 0.75), "axis": (0.25, 0.5, 1.0),
+GRID = {"fit": (1.5, 2.0, 3.0, 4.0), "mask_fit_share": (0.5, 0.75), "axis": (0.25, 0.5, 1.0),
         "faces_camera": (0.0, 0.25, 0.5), "back_to_wall": (0.3, 0.6, 1.0, 1.5)}
 
 
@@ -50,7 +50,8 @@ def main(argv=None):
         ms = [selection_metrics(scores(d, names, w), d) for d in sets]
         rows.append((float(np.mean([m["mean_pick_dist"] for m in ms])), w, ms))
     rows.sort(key=lambda r: r[0])
-    shipped = next(r for r in rows if r[1] == base)
+    ms = [selection_metrics(scores(d, names, base), d) for d in sets]
+    shipped = (float(np.mean([m["mean_pick_dist"] for m in ms])), base, ms)
     for tag, (dist, w, ms) in (("shipped", shipped), ("best", rows[0])):
         print(f"{tag}: mean pick distance {dist:.4f}; " + "; ".join(
             f"{p}: trans {m['trans@0.3'] * 100:.1f} yaw_sym {m['yaw_sym@10'] * 100:.1f}" for p, m in zip(args.cache, ms)))

@@ -295,16 +295,18 @@ class HeuristicWeights:
     """Weights of the ``geo`` ranking score (``placer.ranking.heuristic_score``), chosen on val."""
 
     # chosen on the val splits of both presets (bench/choose_heuristic.py: the smallest mean label
-    # distance of the pick over the hard and the f3d-v1 val candidates; was fit 3, mask_fit_share 0.5,
-    # back_to_wall 0.6, axis 1: a quarter of the hard targets stand off the room axes)
+    # distance of the pick over the hard and the f3d-v1 val candidates), with mask_fit_share >= 0.5:
+    # below it the careful-user IoU leads and a 40 % M moves the object 0.4 m (the issue's padding
+    # test); the unconstrained best (fit 1.5, share 0.25, back_to_wall 1, faces_camera 0.25, axis
+    # 0.25) is 2.3 points of TransAcc better on hard val. Was fit 3, back_to_wall 0.6, faces 0.25.
     fit: float = 1.5  # fit to M: (1 - mask_fit_share) * fit_iou + mask_fit_share * mask_fit
-    mask_fit_share: float = 0.25  # the mask prior's share of the fit term
+    mask_fit_share: float = 0.5  # the mask prior's share of the fit term
     feasible: float = 1.5  # bonus when every check passes
     per_failed_check: float = 0.5  # malus per failed check
-    back_to_wall: float = 1.0  # wall-backed categories: exp(-back gap / back_to_wall_scale)
+    back_to_wall: float = 1.5  # wall-backed categories: exp(-back gap / back_to_wall_scale)
     back_to_wall_scale: float = 0.15  # m, decay of the back-to-wall term
-    faces_camera: float = 0.25  # front turned toward the camera (furniture is seen from the front)
-    axis: float = 0.25  # cos(4 (yaw - room yaw)): on a room axis
+    faces_camera: float = 0.5  # front turned toward the camera (furniture is seen from the front)
+    axis: float = 1.0  # cos(4 (yaw - room yaw)): on a room axis
     ahead_free: float = 0.2  # share of free floor in front (non-seats)
     faces_furniture: float = 0.5  # seats: share of blocked floor in front
     furniture_front_back: float = 1.0  # seats: furniture ahead minus furniture behind
