@@ -144,3 +144,20 @@ def test_merge_two_reports(tmp_path):
     assert {r["method"] for r in kept["records"]} == {"trivial"}
     with pytest.raises(GopiInputError, match="methods"):
         merge([tmp_path / "a"], tmp_path / "n", plots=False, methods=("geo",))
+
+
+def test_config_methods_read_placer_overrides_from_the_environment(monkeypatch):
+    from gopi_geo.bench import config_methods
+    from gopi_geo.config import PlacerConfig
+
+    monkeypatch.setenv("GOPI_EXP", '{"candidates": {"mask": "iou", "wall_push": 0.0, "mask_prior": {"rough_any": 0.3}},'
+                                   ' "ranking": {"k": 2, "weights": {"axis": 0.5}}}')
+    config_methods.config_from_env.cache_clear()
+    c = config_methods.config_from_env()
+    assert (c.candidates.mask, c.candidates.wall_push, c.candidates.mask_prior.rough_any) == ("iou", 0.0, 0.3)
+    assert (c.ranking.k, c.ranking.weights.axis) == (2, 0.5)
+    assert c.checks == PlacerConfig().checks and c.ranking.weights.fit == PlacerConfig().ranking.weights.fit
+    monkeypatch.delenv("GOPI_EXP")
+    config_methods.config_from_env.cache_clear()
+    assert config_methods.config_from_env() == PlacerConfig()
+    config_methods.config_from_env.cache_clear()
