@@ -48,7 +48,7 @@ def main(argv=None):
         print(proc.stderr[-2000:], file=sys.stderr)
     wall = time.perf_counter() - t0
     peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
-    recs = [json.loads(p.read_text()) for p in sorted(out.glob("*.json"))]
+    recs = [r for r in (json.loads(p.read_text()) for p in sorted(out.glob("*.json"))) if "timing_s" in r]  # not summary.json
     shutil.rmtree(out, ignore_errors=True)
     if not recs:
         sys.exit("no placement was written")
