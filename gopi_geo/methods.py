@@ -24,7 +24,7 @@ from typing import Callable
 from .errors import GopiInputError
 from .config import SceneConfig
 from .types import FurniturePrior, Placement, SceneObservation
-from .validate import check_inputs, warnings_from_fallbacks
+from .validate import check_inputs, finish_placement
 
 Method = Callable[..., Placement]
 ENTRY_POINT_GROUP = "gopi_geo.methods"
@@ -111,8 +111,5 @@ def run_method(name: str, scene: SceneObservation, furniture: FurniturePrior, *,
     if not isinstance(out, Placement):
         raise GopiInputError(f"method {name}", f"returned {type(out).__name__}, not a Placement")
     out.timing_s.setdefault("total", time.perf_counter() - t0)  # every placement reports its time
-    h = (getattr(config, "scene", None) or SceneConfig()).support.default_camera_height
-    out.warnings = list(out.warnings) + warnings + warnings_from_fallbacks(out.fallbacks, h)
-    if out.warnings:
-        out.feasible = False  # an untrustworthy result is never feasible
-    return out
+    support_cfg = (getattr(config, "scene", None) or SceneConfig()).support
+    return finish_placement(out, warnings, support_cfg, furniture.support)  # untrustworthy: never feasible

@@ -153,15 +153,38 @@ def check_inputs(scene, furniture, config: ValidationConfig = DEFAULT) -> list[s
     return check_scene(scene, config) + check_furniture(furniture, config)
 
 
-# fallbacks of the scene analysis after which a placement cannot be trusted
+# fallbacks of the scene analysis after which a placement cannot be trusted, per support: the plane
+# the furniture stands on (hangs from) was not seen, so its height is a guess (measured on our val
+# splits: a floor at the lowest points seen is off by a median 4.5 cm and up to 0.39 m)
 UNTRUSTED_FALLBACKS = {
-    "floor:camera_height": "scene: the floor is not in view; it was assumed {h:g} m below the camera",
+    "floor": {
+        "floor:camera_height": "scene: the floor is not in view; it was assumed {h:g} m below the camera",
+        "floor:lowest_points": "scene: no floor plane in view; the floor was assumed at the lowest points seen",
+    },
+    "ceiling": {
+        "ceiling:floor_plus_default": "scene: the ceiling is not in view; it was assumed {room:g} m above the floor",
+    },
 }
 
 
-def warnings_from_fallbacks(fallbacks, default_camera_height: float) -> list[str]:
-    """Warnings for the fallbacks (``Placement.fallbacks``) whose result cannot be trusted: the
-    floor assumed, scene points dropped outside the working volume."""
-    out = [UNTRUSTED_FALLBACKS[f].format(h=default_camera_height) for f in fallbacks if f in UNTRUSTED_FALLBACKS]
+def warnings_from_fallbacks(fallbacks, default_camera_height: float, support: str = "floor",
+                            default_room_height: float = 2.6) -> list[str]:
+    """Warnings for the fallbacks (``Placement.fallbacks``) whose result cannot be trusted for a
+    furniture on ``support`` ("floor" | "ceiling"): its support plane assumed, not seen; scene points
+    dropped outside the working volume."""
+    table = UNTRUSTED_FALLBACKS.get(support, {})
+    out = [table[f].format(h=default_camera_height, room=default_room_height) for f in fallbacks if f in table]
     out += [f"depth: {f.split(':', 1)[1]} of the camera (check K)" for f in fallbacks if f.startswith("working_volume:")]
     return out
+
+
+def finish_placement(placement, input_warnings, support_config, support: str):
+    """``placement`` with the input warnings and the untrusted-fallback warnings appended (once
+    each) and ``feasible`` False when there is any warning: an untrustworthy result is never
+    feasible. Returns the same object, updated."""
+    extra = list(input_warnings) + warnings_from_fallbacks(
+        placement.fallbacks, support_config.default_camera_height, support, support_config.default_room_height)
+    placement.warnings = list(dict.fromkeys(list(placement.warnings) + extra))
+    if placement.warnings:
+        placement.feasible = False
+    return placement

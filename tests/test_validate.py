@@ -117,6 +117,12 @@ def test_untrusted_fallbacks_become_warnings():
     assert warnings_from_fallbacks(["floor:camera_height", "ceiling:floor_plus_default"], 1.4) == [
         "scene: the floor is not in view; it was assumed 1.4 m below the camera"]
     assert warnings_from_fallbacks(["floor:ransac", "room_yaw:normals"], 1.4) == []
+    # a floor at the lowest points seen is a guess too; a ceiling furniture cares about the ceiling
+    assert warnings_from_fallbacks(["floor:lowest_points"], 1.4) == [
+        "scene: no floor plane in view; the floor was assumed at the lowest points seen"]
+    assert warnings_from_fallbacks(["floor:floor_strip"], 1.4) == []  # a small plane of floor: seen
+    assert warnings_from_fallbacks(["floor:camera_height", "ceiling:floor_plus_default"], 1.4, "ceiling", 2.6) == [
+        "scene: the ceiling is not in view; it was assumed 2.6 m above the floor"]
 
 
 def test_a_placement_with_warnings_is_never_feasible(scene, cube_prior, tmp_path):
@@ -124,7 +130,9 @@ def test_a_placement_with_warnings_is_never_feasible(scene, cube_prior, tmp_path
     assert ok.warnings == [] and "warnings" not in ok.to_json()
     rolled = SceneObservation(scene.rgb, scene.depth, scene.mask, _rolled(scene.camera, 90))
     pl = run_method("geo", rolled, cube_prior, seed=0)
-    assert not pl.feasible and len(pl.warnings) == 1 and pl.warnings[0].startswith("camera.T_world_from_camera")
+    assert not pl.feasible and pl.warnings[0].startswith("camera.T_world_from_camera")
+    # rolled, the floor is seen as a wall: no floor plane, and that is said too
+    assert pl.warnings[1:] == ["scene: no floor plane in view; the floor was assumed at the lowest points seen"]
     pl.save(tmp_path / "p.json")
     back = Placement.load(tmp_path / "p.json")
     assert back.warnings == pl.warnings and not back.feasible
@@ -176,3 +184,19 @@ def test_noise_is_not_a_depth_map(scene):
         check_scene(SceneObservation(scene.rgb, noise, scene.mask, scene.camera))
     bumpy = scene.depth * (1 + 0.05 * rng.standard_normal(scene.depth.shape)).astype(np.float32)  # 5 % sensor noise
     assert check_scene(SceneObservation(scene.rgb, bumpy, scene.mask, scene.camera)) == []
+
+
+def test_a_floor_not_in_view_is_never_feasible_even_for_a_direct_placer_call(scene, cube_prior):
+    # every pixel of the box room's floor (z = 0.35) and up to 0.3 m above it made invalid: what is
+    # left below the camera is wall; the floor comes from the lowest points seen, a guess
+    from gopi_geo.placer.placer import Placer
+    H, W = scene.depth.shape
+    v, u = np.mgrid[0:H, 0:W]
+    z = scene.camera.backproject(np.stack([u, v], -1).astype(float), scene.depth)[..., 2]
+    d = np.where(z < 0.35 + 0.3, 0.0, scene.depth)
+    blind = SceneObservation(scene.rgb, d, scene.mask, scene.camera)
+    want = ["scene: no floor plane in view; the floor was assumed at the lowest points seen"]
+    for pl in (Placer().place(blind, cube_prior), run_method("geo", blind, cube_prior)):
+        assert pl.fallbacks[0] == "floor:lowest_points" and pl.warnings == want and not pl.feasible
+    ok = Placer().place(scene, cube_prior)  # the same direct call with the floor in view: trusted
+    assert ok.warnings == [] and "floor:lowest_points" not in ok.fallbacks

@@ -23,7 +23,7 @@ from ..errors import GopiInputError
 from .planes import fit_plane_lsq, fit_support_planes, ransac_plane
 from .pointcloud import backproject_valid, pixel_normals
 
-FLOOR_SOURCES = {"ransac": "lowest_plane", "lowest_points": "lowest_points"}  # names in import.json
+FLOOR_SOURCES = {"ransac": "lowest_plane", "floor_strip": "floor_strip", "lowest_points": "lowest_points"}  # names in import.json
 IMAGE_UP = np.array([0.0, -1.0, 0.0])  # the image's up direction in camera coordinates (OpenCV y down)
 
 

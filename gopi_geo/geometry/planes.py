@@ -101,9 +101,9 @@ class SupportPlanes:
     """Floor and ceiling planes (4,) with normals pointing into the room (floor +z, ceiling -z).
 
     floor_source / ceiling_source say how each was found: "ransac" (fitted plane), or a fallback:
-    floor "lowest_points" (a horizontal plane at a low percentile of the point heights below the
-    camera, or the plane of the few points found well below every large plane: a strip of floor
-    beside a bed that fills the view), "camera_height" (camera z - default camera height: nothing
+    floor "floor_strip" (the plane of the few points found well below every large plane: a strip
+    of floor beside a bed that fills the view; seen, so trusted), "lowest_points" (a horizontal
+    plane at a low percentile of the point heights below the camera: a guess), "camera_height" (camera z - default camera height: nothing
     seen below, or only a plane less than ``min_camera_height`` under the camera, a furniture top); ceiling "highest_points" (a high
     percentile of the heights above the camera, when above floor + min room height) or
     "floor_plus_default" (floor + default room height). floor_inliers / ceiling_inliers: counts of
@@ -199,7 +199,7 @@ def fit_support_planes(points: np.ndarray, camera_center: np.ndarray,
     if floors:
         floor, f_src = _horizontal(h, True), "ransac"
     elif strip:
-        floor, f_src, fn = _horizontal(strip[0][0], True), "lowest_points", strip[0][1]
+        floor, f_src, fn = _horizontal(strip[0][0], True), "floor_strip", strip[0][1]
     elif len(below) >= cfg.min_points_fallback:
         floor, f_src, fn = _horizontal(float(np.percentile(below[:, 2], cfg.lowest_percentile)), True), "lowest_points", 0
     else:

@@ -13,6 +13,7 @@ from ..errors import GopiInputError
 from ..geometry.collision import prepare_furniture
 from ..geometry.scene import analyze_scene
 from ..types import FurniturePrior, Placement, SceneObservation
+from ..validate import check_inputs, finish_placement
 from . import candidates, checks, descriptors, ranking, report
 from .records import CandidateSet
 
@@ -65,6 +66,9 @@ class Placer:
         (default ``config.ranking.k``). Never raises for an impossible request: if no candidate
         passes every check, the least violating is returned with ``feasible=False``."""
         k = self.config.ranking.k if k is None else _check_k(k)
+        _check_inputs(scene, furniture)
+        # the same plausibility checks as the method registry, so that a direct caller gets them too
+        warns = check_inputs(scene, furniture)
         tm: dict = {}
         t0 = time.perf_counter()
         cs = self.candidates(scene, furniture, seed, tm)
@@ -73,7 +77,8 @@ class Placer:
         keep = ranking.select(cs, score, k, self.config.ranking)
         tm["rank"] = time.perf_counter() - t1
         tm["total"] = time.perf_counter() - t0
-        return report.make_placement(cs, score, keep, self.method, tm)
+        out = report.make_placement(cs, score, keep, self.method, tm)
+        return finish_placement(out, warns, self.config.scene.support, furniture.support)
 
 
 def _check_inputs(scene, furniture) -> None:

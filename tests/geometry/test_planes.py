@@ -148,7 +148,7 @@ def test_a_top_with_floor_points_below_it_is_not_the_floor():
     P = np.concatenate([_slab(rng, 60, 0.0, (2.8, 3.0), (-1, 1)), _slab(rng, 4000, 0.55, (1.0, 3.0), (-2, 2)),
                         _slab(rng, 2000, 2.7, (0, 4), (-2, 2))])
     sp = fit_support_planes(P, np.array([0.0, 0.0, 1.5]))
-    assert sp.floor_source == "lowest_points"
+    assert sp.floor_source == "floor_strip"
     assert float(sp.floor_z(np.zeros(2))) == pytest.approx(0.0, abs=0.003)
     # without them the bed top is the lowest thing seen, and 0.95 m under the camera: taken as floor
     sp = fit_support_planes(P[60:], np.array([0.0, 0.0, 1.5]))
