@@ -31,6 +31,29 @@ class ResourceBudget:
 
 RESOURCE_BUDGET = ResourceBudget()
 
+EXECUTOR_BACKENDS = ("local", "ray")
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """How a batch of independent tasks runs (``gopi_geo.executor``; docs/scaling.md): one case, one
+    scene to generate or one (method, case) pair is a task; every failure is that task's outcome."""
+
+    backend: str = "local"  # "local": processes on this machine; "ray": Ray tasks (the [ray] extra)
+    workers: int = 1  # local: worker processes (1 = this process); ray: the CPUs of the local instance it starts
+    ray_address: str | None = None  # None: start a local Ray instance; "auto" or "HOST:PORT": join a running cluster
+    chunk_size: int = 4  # tasks per Ray task: Ray's overhead per task over 4 cases stays under 5 % of a
+    # `geo` placement (bench/perf_executor.py); fewer when there are too few tasks to keep every worker busy
+    timeout_s: float = 0.0  # s per task before it is stopped (its worker killed), 0 = no limit
+    memory_mb: float | None = RESOURCE_BUDGET.max_rss_mb  # MB a task may allocate beyond what its worker held
+    # before it (the worker's address-space limit during the task); Ray: also the memory a task declares; None = unbounded
+    cpus_per_task: float = 1.0  # ray: the CPUs a task declares
+    max_retries: int = 3  # ray: re-runs of a task whose worker was lost (local: a dead worker is the task's record)
+    ship_inputs: bool = True  # ray: input folders travel through Ray as bytes (no shared file system needed)
+    start_method: str = "spawn"  # local: multiprocessing start method ("fork" shares the parent's registrations)
+    tasks_per_worker: int | None = None  # local: a worker is replaced after this many tasks (None = never)
+    object_store_mb: float = 256.0  # ray: object store of a local instance it starts (inputs, results, weights)
+
 
 @dataclass(frozen=True)
 class ValidationConfig:
@@ -347,5 +370,5 @@ class PlacerConfig:
     ranking: RankConfig = field(default_factory=RankConfig)
 
 
-__all__ = ["MAX_DEPTH_M", "ResourceBudget", "RESOURCE_BUDGET", "ValidationConfig", "FUSION_VOXEL", "EXPORT_VOXEL", "MASK_MODES", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
+__all__ = ["MAX_DEPTH_M", "ResourceBudget", "RESOURCE_BUDGET", "EXECUTOR_BACKENDS", "ExecutorConfig", "ValidationConfig", "FUSION_VOXEL", "EXPORT_VOXEL", "MASK_MODES", "GravityConfig", "LevelConfig", "MaskPrior", "SupportConfig", "WallConfig", "FrustumConfig", "SceneConfig", "FurnitureConfig", "CheckConfig",
            "CandidateConfig", "HeuristicWeights", "RankConfig", "DescriptorConfig", "PlacerConfig"]

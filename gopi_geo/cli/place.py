@@ -18,9 +18,12 @@ from pathlib import Path
 
 import click
 
-from ..config import MASK_MODES, RESOURCE_BUDGET, CandidateConfig
+from ..config import MASK_MODES, RESOURCE_BUDGET, CandidateConfig, ExecutorConfig
+from ..errors import GopiInputError
+from ..executor import Task, execute, local_dir, name_origin, origin_of, pack_dir
 from ..io.atomic import atomic_write, atomic_write_text
 from ..methods import available_methods
+from .batch_options import executor_config, executor_options
 
 PLACED, INFEASIBLE, BAD_INPUT, CRASHED, SKIPPED, NOT_RUN = "placed", "infeasible", "bad input", "crashed", "skipped", "not run"
 OK_STATUSES = (PLACED, INFEASIBLE, SKIPPED)
@@ -85,60 +88,117 @@ def _remove_stale(out_path: Path, viz: bool, glb: bool) -> None:
             pass
 
 
-def _place_work(args) -> dict:
-    """Place one case and write its outputs (atomically, the placement json last: its presence means
-    complete); returns its record. Raises whatever goes wrong (``_place_one`` catches)."""
-    case_dir, method, k, seed, weights, mask, out_path, viz, glb = args
+def _rendered(write, suffix: str) -> bytes:
+    """The bytes ``write(path)`` writes to a ``suffix`` file (a picture or a GLB rendered in the
+    worker, written by the driver)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="gopi_out_") as tmp:
+        p = Path(tmp) / f"out{suffix}"
+        write(p)
+        return p.read_bytes()
+
+
+def _weights_file(weights, shared) -> str | None:
+    """The weights path a worker uses: the caller's, or the shipped copy (``shared["weights"]``, the
+    file and its .json, from the object store) written once per machine under a name of its content."""
+    if not shared or not shared.get("weights"):
+        return weights
+    import hashlib
+    import tempfile
+
+    from ..io.atomic import atomic_write
+
+    main, files = shared["weights"]["name"], shared["weights"]["files"]
+    digest = hashlib.sha256(b"".join(files[n] for n in sorted(files))).hexdigest()[:16]
+    d = Path(tempfile.gettempdir()) / "gopi_weights" / digest
+    for n, data in files.items():
+        if not (d / n).is_file():
+            atomic_write(d / n, lambda p, b=data: Path(p).write_bytes(b))
+    return str(d / main)
+
+
+def _compute(job, shared=None) -> tuple[dict, list]:
+    """Worker side: load the case, place it, render its outputs; returns its record and the files
+    to write [(path, bytes)], the placement json last. Raises whatever goes wrong."""
+    case_dir, method, k, seed, weights, mask, out_path, viz, glb = job
     from ..config import CandidateConfig, PlacerConfig
     from ..io import load_case
     from ..methods import run_method
 
     t0 = time.perf_counter()
     out_path = Path(out_path)
-    case = load_case(case_dir)
+    with local_dir(case_dir) as local:
+        try:
+            case = load_case(local)
+        except GopiInputError as exc:
+            raise GopiInputError(name_origin(exc.field, local, case_dir), name_origin(exc.problem, local, case_dir)) from None
     t_load = time.perf_counter() - t0
     config = PlacerConfig(candidates=CandidateConfig(mask=mask))
-    pl = run_method(method, case.scene, case.furniture, seed=seed, k=k, config=config, weights=weights)
+    pl = run_method(method, case.scene, case.furniture, seed=seed, k=k, config=config,
+                    weights=_weights_file(weights, shared))
     pl.timing_s["load"] = t_load
     pl.timing_s["with_load"] = time.perf_counter() - t0
+    files = []
+    if viz:
+        from ..viz import plot_placement
+
+        files.append((out_path.with_suffix(".png"), _rendered(lambda p: plot_placement(case.scene, case.furniture, pl, p), ".png")))
+    if glb:
+        from ..export import export_glb
+
+        files.append((out_path.with_suffix(".glb"), _rendered(lambda p: export_glb(case.scene, case.furniture, pl.pose, p), ".glb")))
+    files.append((out_path, json.dumps(pl.to_json(), indent=2).encode("utf-8")))
+    pl.trace = None
+    rec = _record(origin_of(case_dir), PLACED if pl.feasible else INFEASIBLE, out_path, None, pl, time.perf_counter() - t0)
+    return rec, files
+
+
+def _write(job, rec: dict, files: list) -> dict:
+    """Driver side, the one writer: the case's files, each atomically, the placement json last (its
+    presence means complete); then its old error record goes. Returns the record."""
+    out_path = Path(job[6])
     try:
-        if viz:
-            from ..viz import plot_placement
-
-            atomic_write(out_path.with_suffix(".png"), lambda p: plot_placement(case.scene, case.furniture, pl, p))
-        if glb:
-            from ..export import export_glb
-
-            atomic_write(out_path.with_suffix(".glb"), lambda p: export_glb(case.scene, case.furniture, pl.pose, p))
-        atomic_write_text(out_path, json.dumps(pl.to_json(), indent=2))
+        for path, data in files:
+            atomic_write(path, lambda p, b=data: Path(p).write_bytes(b))
     except OSError as exc:
         raise OSError(f"cannot write {out_path}: {exc}") from None
-    pl.trace = None  # not sent back between processes
     try:
         error_path(out_path).unlink()
     except FileNotFoundError:
         pass
-    return _record(case_dir, PLACED if pl.feasible else INFEASIBLE, out_path, None, pl, time.perf_counter() - t0)
+    return rec
 
 
-def _place_one(args) -> dict:
-    """Place one case; returns its record (status placed / infeasible / bad input / crashed). Never
-    raises an Exception: every failure is the record's error, and its stale outputs are removed."""
-    from ..errors import GopiInputError
-
-    t0 = time.perf_counter()
+def _place_task(job, shared=None):
+    """The executor's task: ("done", record, files), or ("failed", status, error) for bad input or an
+    exception. A MemoryError goes up to the executor, which names the memory bound."""
     try:
-        return _place_work(args)
+        return ("done",) + _compute(job, shared)
     except GopiInputError as exc:
-        status, err = BAD_INPUT, _error_line(args[0], str(exc))
-    except Exception as exc:  # noqa: BLE001  (isolation: any failure, MemoryError included, is this case's record)
-        status, err = CRASHED, _error_line(args[0], f"{type(exc).__name__}: {exc}")
-    return _fail(args, status, err, time.perf_counter() - t0)
+        return "failed", BAD_INPUT, _error_line(origin_of(job[0]), str(exc))
+    except MemoryError:
+        raise
+    except Exception as exc:  # noqa: BLE001  (isolation: any failure is this case's record)
+        return "failed", CRASHED, _error_line(origin_of(job[0]), f"{type(exc).__name__}: {exc}")
+
+
+def _land(job, o) -> dict:
+    """The record of one case from its outcome, its files written (or its failure recorded)."""
+    case = origin_of(job[0])
+    if o.ok and o.value[0] == "done":
+        try:
+            return _write(job, o.value[1], o.value[2])
+        except OSError as exc:
+            return _fail(job, CRASHED, _error_line(case, f"OSError: {exc}"), o.seconds)
+    if o.ok:
+        return _fail(job, o.value[1], o.value[2], o.seconds)
+    return _fail(job, CRASHED, _error_line(case, o.error), o.seconds)
 
 
 def _fail(args, status: str, err: str, seconds: float) -> dict:
     """The record of a failed case; its stale outputs go, an error record takes their place."""
-    case_dir, method, out_path, viz, glb = args[0], args[1], Path(args[6]), args[7], args[8]
+    case_dir, method, out_path, viz, glb = origin_of(args[0]), args[1], Path(args[6]), args[7], args[8]
     rec = _record(case_dir, status, None, err, None, seconds)
     try:
         _remove_stale(out_path, viz, glb)
@@ -148,105 +208,21 @@ def _fail(args, status: str, err: str, seconds: float) -> dict:
     return rec
 
 
-class _Timeout(BaseException):  # not an Exception: _place_one must not catch it
-    pass
-
-
-def _place_in_process(job, timeout: float) -> dict:
-    """``_place_one`` in this process, stopped after ``timeout`` seconds (0: never) by SIGALRM."""
-    if not timeout or not hasattr(signal, "setitimer"):
-        return _place_one(job)
-
-    def _alarm(signum, frame):
-        raise _Timeout()
-
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout)
-    t0 = time.perf_counter()
-    try:
-        return _place_one(job)
-    except _Timeout:
-        return _fail(job, CRASHED, _error_line(job[0], f"exceeded the {timeout:g} s time limit"), time.perf_counter() - t0)
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-
-
-# ----------------------------------------------------------------------------- workers
-def _worker(conn) -> None:
-    """A worker process: places the jobs it is sent until it gets None. SIGINT is the parent's."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    while True:
-        try:
-            job = conn.recv()
-        except EOFError:
-            return
-        if job is None:
-            return
-        conn.send(_place_one(job))
-
-
-def _run_workers(jobs: list, workers: int, timeout: float, stop, on_result) -> None:
-    """Place ``jobs`` on ``workers`` processes; a worker that dies or overruns ``timeout`` seconds is
-    replaced and its case recorded as crashed. ``stop()`` True: no new case is started."""
-    import multiprocessing as mp
-    from multiprocessing.connection import wait
-
-    ctx = mp.get_context("spawn")
-    pool: list[dict] = []
-
-    def start():
-        parent, child = ctx.Pipe()
-        p = ctx.Process(target=_worker, args=(child,), daemon=True)
-        p.start()
-        child.close()
-        return {"proc": p, "conn": parent, "job": None, "t0": 0.0}
-
-    todo = list(range(len(jobs)))
-    try:
-        for _ in range(min(workers, len(jobs))):
-            pool.append(start())
-        while True:
-            for w in pool:
-                if w["job"] is None and todo and not stop():
-                    w["job"], w["t0"] = todo.pop(0), time.perf_counter()
-                    w["conn"].send(jobs[w["job"]])
-            busy = [w for w in pool if w["job"] is not None]
-            if not busy:
-                break
-            ready = wait([w["conn"] for w in busy] + [w["proc"].sentinel for w in busy], timeout=0.2)
-            for i, w in enumerate(pool):
-                if w["job"] is None:
-                    continue
-                j, dt = w["job"], time.perf_counter() - w["t0"]
-                failure = None
-                if w["conn"] in ready:
-                    try:
-                        on_result(j, w["conn"].recv())
-                        w["job"] = None
-                        continue
-                    except (EOFError, OSError):
-                        w["proc"].join(timeout=5)
-                        failure = f"the worker process died (exit code {w['proc'].exitcode})"
-                elif not w["proc"].is_alive():
-                    failure = f"the worker process died (exit code {w['proc'].exitcode})"
-                elif timeout and dt > timeout:
-                    failure = f"exceeded the {timeout:g} s time limit"
-                if failure:
-                    w["proc"].kill()
-                    w["proc"].join()
-                    on_result(j, _fail(jobs[j], CRASHED, _error_line(jobs[j][0], failure), dt))
-                    pool[i] = start()
-    finally:
-        for w in pool:
-            try:
-                w["conn"].send(None)
-            except (OSError, ValueError):
-                pass
-        for w in pool:
-            w["proc"].join(timeout=5)
-            if w["proc"].is_alive():
-                w["proc"].kill()
+def run_batch(jobs: list, cfg: ExecutorConfig, stop=lambda: False, on_result=lambda i, rec: None,
+              progress: bool = True, desc: str | None = None) -> None:
+    """Place ``jobs`` (tuples: case, method, k, seed, weights, mask, out path, viz, glb) on the
+    executor; ``on_result(i, record)`` for each as its outputs are written (here, the one writer).
+    With Ray, the case folders and custom weights travel through Ray (``cfg.ship_inputs``)."""
+    shared = None
+    ship = cfg.backend == "ray" and cfg.ship_inputs
+    if ship and jobs and jobs[0][4]:
+        w = Path(jobs[0][4])
+        shared = {"weights": {"name": w.name,
+                              "files": {p.name: p.read_bytes() for p in (w, Path(str(w) + ".json")) if p.is_file()}}}
+    tasks = [Task(str(i), (pack_dir(j[0]),) + tuple(j[1:]) if ship else j) for i, j in enumerate(jobs)]
+    for o in execute(_place_task, tasks, cfg, shared=shared, stop=stop, progress=progress, desc=desc, unit="case"):
+        i = int(o.key)
+        on_result(i, _land(jobs[i], o))
 
 
 # ----------------------------------------------------------------------------- the command
@@ -270,18 +246,19 @@ def _summary(records: list[dict]) -> dict:
                    "env GOPI_GEO_WEIGHTS)")
 @click.option("--mask", default=CandidateConfig().mask, show_default=True, type=click.Choice(MASK_MODES),
               help="how M was drawn: iou (the first wave's rule), tight, rough, auto (unknown); see docs/robustness.md")
-@click.option("--workers", default=1, show_default=True, type=click.IntRange(1), help="processes")
+@click.option("--workers", default=1, show_default=True, type=click.IntRange(1),
+              help="worker processes (1: this process), or with --backend ray the CPUs of the Ray instance it starts")
 @click.option("--viz/--no-viz", default=False, help="also write a picture per case (.png next to the .json)")
 @click.option("--glb/--no-glb", default=False, help="also write the placed scene as a GLB (.glb next to the .json)")
 @click.option("--resume/--no-resume", default=False, help="skip cases whose outputs are complete (same method)")
 @click.option("--timeout", default=DEFAULT_TIMEOUT_S, show_default=True, type=click.FloatRange(0),
               help="seconds per case before it is stopped and recorded as crashed (0: no limit)")
-def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb, resume, timeout):
+@executor_options
+def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb, resume, timeout, **executor):
     """Place the furniture of each case folder CASES; writes placement.json files.
 
     Exit status: 0 every case placed (feasible or not), 1 some failed, 2 none placed, 130 interrupted."""
-    from ..errors import GopiInputError
-
+    ecfg = executor_config(workers=workers, timeout_s=timeout, memory_mb=RESOURCE_BUDGET.max_rss_mb, **executor)
     if out is not None and (len(cases) != 1 or out_dir is not None):
         raise GopiInputError("--out", "is for a single case; use --out-dir for several")
     if out is None and out_dir is None:
@@ -317,24 +294,13 @@ def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz,
         else:
             raise KeyboardInterrupt
 
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(todo), desc=method, disable=len(jobs) < 2)
     old = signal.signal(signal.SIGINT, on_sigint) if _main_thread() else None
     try:
         def on_result(i, rec):
             records[todo[i]] = rec
-            bar.update(1)
 
-        if workers > 1 and len(todo) > 1:
-            _run_workers([jobs[i] for i in todo], workers, timeout, lambda: bool(interrupted), on_result)
-        else:
-            for n, i in enumerate(todo):
-                if interrupted:
-                    break
-                on_result(n, _place_in_process(jobs[i], timeout))
+        run_batch([jobs[i] for i in todo], ecfg, lambda: bool(interrupted), on_result, progress=len(jobs) > 1, desc=method)
     finally:
-        bar.close()
         if old is not None:
             signal.signal(signal.SIGINT, old)
     records = [r if r is not None else _record(j[0], NOT_RUN, error=f"{j[0]}: not run (interrupted)")

@@ -14,6 +14,7 @@ from click.testing import CliRunner
 import gopi_geo
 from gopi_geo.cli import main
 from gopi_geo.cli import place as P
+from gopi_geo.config import ExecutorConfig
 
 EXAMPLE = Path(gopi_geo.__file__).parent / "data" / "example_case"
 
@@ -101,22 +102,22 @@ def test_a_full_disk_is_that_case_s_error_and_tears_nothing(tmp_path, monkeypatc
 
 
 def test_an_exception_or_a_stuck_case_is_that_case_s_record(tmp_path, cases, monkeypatch):
-    real = P._place_work
+    real = P._compute
 
-    def flaky(job):
+    def flaky(job, shared=None):
         if Path(job[0]).parent.name == "a":
             return {}["boom"]  # a bug that some case meets: KeyError
-        return real(job)
+        return real(job, shared)
 
-    monkeypatch.setattr(P, "_place_work", flaky)
+    monkeypatch.setattr(P, "_compute", flaky)
     res = run("place", *cases[:2], "--method", "trivial", "--out-dir", tmp_path / "out")
     assert res.exit_code == 1 and f"error: {cases[0]}: KeyError: 'boom'" in res.output
     assert (tmp_path / "out" / "b" / "case.json").is_file()
-    monkeypatch.setattr(P, "_place_one", lambda job: __import__("time").sleep(5))
-    job = (cases[1], "trivial", None, 0, None, "auto", tmp_path / "t.json", False, False)
-    rec = P._place_in_process(job, 0.2)
+    monkeypatch.setattr(P, "_compute", lambda job, shared=None: __import__("time").sleep(5))
+    res = run("place", cases[1], "--method", "trivial", "--out", tmp_path / "t.json", "--timeout", "0.2")
+    assert res.exit_code == 2 and res.output.strip() == f"error: {cases[1]}: exceeded the 0.2 s time limit"
+    rec = json.loads((tmp_path / "t.error.json").read_text())
     assert rec["status"] == "crashed" and rec["error"] == f"{cases[1]}: exceeded the 0.2 s time limit"
-    assert json.loads((tmp_path / "t.error.json").read_text())["status"] == "crashed"
 
 
 class _DiesOnArrival:
@@ -130,7 +131,7 @@ def test_a_dead_worker_is_that_case_s_record_and_the_batch_goes_on(tmp_path, cas
     jobs = [(c, "trivial", None, 0, None, "auto", tmp_path / f"{i}.json", False, False) for i, c in enumerate(cases[:2])]
     jobs.insert(1, (cases[0], "trivial", _DiesOnArrival(), 0, None, "auto", tmp_path / "dead.json", False, False))
     got = {}
-    P._run_workers(jobs, 2, 60.0, lambda: False, lambda i, r: got.__setitem__(i, r))
+    P.run_batch(jobs, ExecutorConfig(workers=2, timeout_s=60.0), on_result=lambda i, r: got.__setitem__(i, r), progress=False)
     assert sorted(got) == [0, 1, 2]
     assert [got[i]["status"] for i in range(3)] == ["placed", "crashed", "placed"]
     assert got[1]["error"] == f"{cases[0]}: the worker process died (exit code 3)"
@@ -138,15 +139,15 @@ def test_a_dead_worker_is_that_case_s_record_and_the_batch_goes_on(tmp_path, cas
 
 
 def test_sigint_finishes_the_current_case_and_writes_the_summary(tmp_path, cases, monkeypatch):
-    real = P._place_one
+    real = P._compute
     calls = []
 
-    def interrupting(job):
+    def interrupting(job, shared=None):
         calls.append(job[0])
         os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C during the first case
-        return real(job)
+        return real(job, shared)
 
-    monkeypatch.setattr(P, "_place_one", interrupting)
+    monkeypatch.setattr(P, "_compute", interrupting)
     res = run("place", *cases[:2], "--method", "trivial", "--out-dir", tmp_path / "out")
     assert res.exit_code == 130 and calls == [cases[0]]
     assert (tmp_path / "out" / "a" / "case.json").is_file() and not (tmp_path / "out" / "b").exists()

@@ -1,0 +1,114 @@
+"""The local backend: tasks in this process (one worker) or on worker processes of this machine.
+
+Each worker gets the task function and the shared data once, at its start, then one task at a time.
+A worker that dies (a segfault, the OOM killer, ``os._exit``) or runs past the time limit is killed
+and replaced; its task's outcome is ``lost`` / ``timeout`` and the batch goes on. Each task runs
+under the per-task memory bound (``task.memory_bound``) in its worker.
+"""
+from __future__ import annotations
+
+import signal
+import time
+from collections import deque
+
+from .task import LOST, TIMEOUT, Outcome, Task, run_task
+
+
+def run_inline(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
+    """The tasks one after the other in this process (the time limit by SIGALRM); yields outcomes."""
+    for t in tasks:
+        if stop():
+            return
+        yield run_task(fn, t, shared, cfg.memory_mb, cfg.timeout_s)
+
+
+def _worker(conn, fn, shared, memory_mb) -> None:
+    """A worker process: runs the tasks it is sent until it gets None. SIGINT is the parent's."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        if task is None:
+            return
+        conn.send(run_task(fn, task, shared, memory_mb))
+
+
+def run_processes(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
+    """The tasks on ``cfg.workers`` processes of this machine; yields outcomes as they finish."""
+    import multiprocessing as mp
+    from multiprocessing.connection import wait
+
+    ctx = mp.get_context(cfg.start_method)
+    pool: list[dict] = []
+
+    def start():
+        parent, child = ctx.Pipe()
+        p = ctx.Process(target=_worker, args=(child, fn, shared, cfg.memory_mb), daemon=True)
+        p.start()
+        child.close()
+        return {"proc": p, "conn": parent, "task": None, "t0": 0.0, "done": 0}
+
+    def retire(w):
+        try:
+            w["conn"].send(None)
+        except (OSError, ValueError):
+            pass
+        w["proc"].join(timeout=5)
+        if w["proc"].is_alive():
+            w["proc"].kill()
+            w["proc"].join()
+
+    todo = deque(tasks)
+    try:
+        for _ in range(min(cfg.workers, len(tasks))):
+            pool.append(start())
+        while True:
+            for w in pool:
+                if w["task"] is None and todo and not stop():
+                    w["task"], w["t0"] = todo.popleft(), time.perf_counter()
+                    w["conn"].send(w["task"])
+            busy = [w for w in pool if w["task"] is not None]
+            if not busy:
+                return
+            ready = wait([w["conn"] for w in busy] + [w["proc"].sentinel for w in busy], timeout=0.2)
+            for i, w in enumerate(pool):
+                t = w["task"]
+                if t is None:
+                    continue
+                dt = time.perf_counter() - w["t0"]
+                failure = None
+                if w["conn"] in ready:
+                    try:
+                        out = w["conn"].recv()
+                    except (EOFError, OSError):
+                        w["proc"].join(timeout=5)
+                        failure = (LOST, f"the worker process died (exit code {w['proc'].exitcode})")
+                    else:
+                        w["task"] = None
+                        w["done"] += 1
+                        if cfg.tasks_per_worker and w["done"] >= cfg.tasks_per_worker:
+                            retire(w)
+                            pool[i] = start()
+                        yield out
+                        continue
+                elif not w["proc"].is_alive():
+                    failure = (LOST, f"the worker process died (exit code {w['proc'].exitcode})")
+                elif cfg.timeout_s and dt > cfg.timeout_s:
+                    failure = (TIMEOUT, f"exceeded the {cfg.timeout_s:g} s time limit")
+                if failure:
+                    w["proc"].kill()
+                    w["proc"].join()
+                    pool[i] = start()
+                    yield Outcome(t.key, failure[0], error=failure[1], seconds=dt)
+    finally:
+        for w in pool:
+            try:
+                w["conn"].send(None)
+            except (OSError, ValueError):
+                pass
+        for w in pool:
+            w["proc"].join(timeout=5)
+            if w["proc"].is_alive():
+                w["proc"].kill()
