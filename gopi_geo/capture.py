@@ -53,13 +53,11 @@ def furniture_from_folder(category: str, furniture_dir):
     """(FurniturePrior, provenance) of a furniture/ folder used as ``category`` (an alias of one
     reads its rules): its support follows the category (a ceiling lamp hangs). GopiInputError for an
     unknown category."""
-    from .categories import ALIASES, CATEGORIES, UNKNOWN, rule
-    from .errors import GopiInputError
+    from .categories import rule
     from .io import load_furniture
+    from .validate import check_category
 
-    if rule(category) is UNKNOWN:
-        raise GopiInputError("--category", f"unknown category {category!r}; known: {', '.join(CATEGORIES)} "
-                                           f"(and {', '.join(ALIASES)})")
+    category = check_category(category, "--category")  # the catalogue's spelling, case-insensitive
     prior = load_furniture(furniture_dir)
     prov = {"source": "folder", "dir": str(furniture_dir), "category_in_folder": prior.category,
             "support_in_folder": prior.support}
@@ -71,20 +69,39 @@ def furniture_from_folder(category: str, furniture_dir):
 def write_capture(out, scene, prior, provenance: dict, force: bool = False) -> Path:
     """Write the case (``scene``, furniture ``prior``) to the folder ``out`` and ``provenance`` to
     scene/import.json. A non-empty ``out`` is refused unless ``force`` (then its old case files go:
-    old views/, reference.json or placement.json would otherwise be read back with the new scene)."""
+    old views/, reference.json or placement.json would otherwise be read back with the new scene).
+
+    The case is written into a hidden folder next to ``out`` first and moved in when complete, so
+    that a failed write (a full disk, no permission) leaves no half case; a file-system error is a
+    GopiInputError naming --out."""
+    import os
     import shutil
+    import tempfile
 
     from .errors import GopiInputError
     from .io import Case, save_case
     from .io.importers import write_import_record
 
     out = Path(out)
-    if out.exists() and any(out.iterdir()):
-        if not force:
-            raise GopiInputError("--out", f"{out} is not empty (give --force to replace the case there)")
-        for sub in ("scene", "furniture", "reference.json", "placement.json"):
+    if out.exists() and not out.is_dir():
+        raise GopiInputError("--out", f"{out} is a file, not a folder")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise GopiInputError("--out", f"{out} is not empty (give --force to replace the case there)")
+    tmp = None
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp", dir=out.parent))
+        save_case(Case(scene, prior, out.name), tmp)
+        write_import_record(tmp, provenance)
+        out.mkdir(exist_ok=True)
+        for sub in ("scene", "furniture", "reference.json", "placement.json"):  # the old case's files go
             p = out / sub
             shutil.rmtree(p) if p.is_dir() else p.unlink(missing_ok=True)
-    save_case(Case(scene, prior, out.name), out)
-    write_import_record(out, provenance)
+        for item in sorted(tmp.iterdir()):
+            os.replace(item, out / item.name)
+    except OSError as exc:
+        raise GopiInputError("--out", f"cannot write the case to {out}: {exc.strerror or exc}") from None
+    finally:
+        if tmp is not None and tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
     return out

@@ -33,14 +33,15 @@ def _mask(mask, mask_png, width, height):
 
 def _furniture(category, furniture_dir, seed):
     from ..capture import furniture_from_folder
-    from ..categories import ALIASES, CATEGORIES, UNKNOWN, rule
+    from ..categories import ALIASES, OTHER
     from ..errors import GopiInputError
+    from ..validate import check_category
 
+    category = check_category(category, "--category")  # case-insensitive, as the case reader
     if furniture_dir is not None:
         return furniture_from_folder(category, furniture_dir)
-    if rule(category) is UNKNOWN:
-        raise GopiInputError("--category", f"unknown category {category!r}; known: {', '.join(CATEGORIES)} "
-                                           f"(and {', '.join(ALIASES)})")
+    if category == OTHER:
+        raise GopiInputError("--category", f"'{OTHER}' has no catalogue instance: give --furniture FOLDER")
     import numpy as np
 
     from ..bench.generator import furniture_models
@@ -98,6 +99,7 @@ def import_cmd(rgb, depth, depth_format, intrinsics, k_values, hfov, k_for, extr
         where = {"mask": "--mask" if mask is not None else str(mask_png), "depth": str(depth)}.get(exc.field, exc.field)
         raise GopiInputError(where, exc.problem) from None
     prior, fur_prov = _furniture(category, furniture_dir, seed)
+    category = prior.category
     prov = dict(frame.provenance, tool=f"gopi-geo {version('gopi-geo')} import", pose=pose_prov, mask=mask_prov,
                 furniture=dict(fur_prov, category=category, support=prior.support))
     write_capture(out, scene, prior, prov, force)

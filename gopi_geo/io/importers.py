@@ -25,6 +25,7 @@ import numpy as np
 from ..camera import UPRIGHT_FROM_OPENCV, as_array, check_intrinsics
 from ..config import MAX_DEPTH_M  # noqa: F401  (re-exported: farther readings are no reading)
 from ..errors import GopiInputError
+from ..validate import check_intrinsics as check_plausible_intrinsics
 from .images import load_npy, open_image, read_depth_npy, read_mask, read_rgb
 from .jsonio import read_json, write_json
 
@@ -332,6 +333,10 @@ def read_frame(rgb_path, depth_path, depth_format: str, K=None, intrinsics_path=
             if k_for == "depth" or (k_for == "auto" and near_depth):
                 Kr = scale_intrinsics(Kr, W / w, H / h)
                 kprov["scaled"] = f"given for the {w}x{h} depth, scaled to the {W}x{H} RGB"
+    # plausible for the image, as the case reader will demand (a 1e-9 degree field of view, a
+    # principal point 50,000 px off): refused here, naming the option that gave K
+    k_field = "--hfov" if hfov_deg is not None else (str(intrinsics_path) if intrinsics_path is not None else "--K")
+    check_plausible_intrinsics(Kr, W, H, k_field)
     kprov["K"] = Kr.tolist()
     prov = {"rgb": {"file": str(rgb_path), "size": [W, H]}, "depth": dprov, "intrinsics": kprov}
     return RawFrame(rgb, depth, Kr, prov)

@@ -161,3 +161,17 @@ def test_bench_make_offers_every_preset():
 
     opt = next(p for p in make_cmd.params if p.name == "preset")
     assert set(opt.type.choices) == set(PRESETS) and opt.default == DEFAULT_PRESET
+
+
+def test_inspect_bad_out_is_one_line_error_and_no_torn_png(tmp_path):
+    res = run("inspect", EXAMPLE, "--out", tmp_path / "case.txt")
+    assert res.exit_code == 2 and res.output.strip() == (
+        f"error: --out: {tmp_path / 'case.txt'}: the picture is a PNG: give a path ending in .png")
+    blocker = tmp_path / "file"
+    blocker.write_text("a file where a folder should be")
+    res = run("inspect", EXAMPLE, "--out", blocker / "x.png")
+    assert res.exit_code == 2 and res.output.strip() == (
+        f"error: --out: cannot write {blocker / 'x.png'}: {blocker} is a file, not a folder")
+    res = run("inspect", EXAMPLE, "--out", tmp_path / "ok.png")
+    assert res.exit_code == 0 and (tmp_path / "ok.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "ok.png"]  # no temporary file left

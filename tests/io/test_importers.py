@@ -292,3 +292,63 @@ def test_import_cli_category_decides_support_and_out_must_be_empty(tmp_path):
     res = _run(*base, "--category", "nightstand", "--out", tmp_path / "a", "--force")
     assert res.exit_code == 0 and not (tmp_path / "a" / "reference.json").exists()
     assert load_case(tmp_path / "a").furniture.category == "nightstand"
+
+
+def _scene_files(tmp_path):
+    W, H = 96, 72
+    depth, _ = _render(np.array([[60.0, 0, 47.5], [0, 60.0, 35.5], [0, 0, 1]]), _camera_T(20.0, 0.0, 1.4), W, H,
+                       wall_y=5.0)
+    _png16(np.round(depth * 1000).astype(np.uint16), tmp_path / "d.png")
+    _rgb(tmp_path / "c.png", W, H)
+    return [tmp_path / "c.png", tmp_path / "d.png", "--depth-format", "mm"]
+
+
+def test_import_cli_refuses_what_the_case_reader_would_refuse(tmp_path):
+    files = _scene_files(tmp_path)
+    m = ["--mask", "30,10,60,40"]
+    # a principal point 50,000 px off, a 1e-9 degree field of view: refused here, not at placement time
+    res = _run(*files, "--K", "60,60,50000,35.5", *m, "--category", "chair", "--out", tmp_path / "a")
+    assert res.exit_code == 2 and res.output.strip() == (
+        "error: --K: principal point (50000, 35.5) px lies outside the 96x72 image")
+    res = _run(*files, "--hfov", "1e-9", *m, "--category", "chair", "--out", tmp_path / "a")
+    assert res.exit_code == 2 and res.output.startswith("error: --hfov: fx = ") and not (tmp_path / "a").exists()
+    # categories are read as the case reader reads them: case-insensitive, 'other' only with a furniture
+    res = _run(*files, "--K", "60,60,47.5,35.5", *m, "--category", "Chair", "--out", tmp_path / "a")
+    assert res.exit_code == 0, res.output
+    assert load_case(tmp_path / "a").furniture.category == "chair"
+    res = _run(*files, "--K", "60,60,47.5,35.5", *m, "--category", "other", "--out", tmp_path / "b")
+    assert res.exit_code == 2 and res.output.strip() == (
+        "error: --category: 'other' has no catalogue instance: give --furniture FOLDER")
+    res = _run(*files, "--K", "60,60,47.5,35.5", *m, "--category", "OTHER", "--furniture", tmp_path / "a" / "furniture",
+               "--out", tmp_path / "b")
+    assert res.exit_code == 0, res.output
+    assert load_case(tmp_path / "b").furniture.category == "other"
+
+
+def test_import_cli_a_failed_write_leaves_no_half_case_and_the_old_one_intact(tmp_path, monkeypatch):
+    import errno
+
+    import gopi_geo.io
+
+    files = _scene_files(tmp_path) + ["--K", "60,60,47.5,35.5", "--mask", "30,10,60,40"]
+    assert _run(*files, "--category", "chair", "--out", tmp_path / "old").exit_code == 0
+    before = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
+    real = gopi_geo.io.save_case
+
+    def full_disk(case, folder):  # writes part of the case, then the disk is full
+        (folder / "scene").mkdir(parents=True)
+        (folder / "scene" / "rgb.png").write_bytes(b"half")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(gopi_geo.io, "save_case", full_disk)
+    res = _run(*files, "--category", "nightstand", "--out", tmp_path / "new")
+    assert res.exit_code == 2 and res.output.strip() == (
+        f"error: --out: cannot write the case to {tmp_path / 'new'}: No space left on device")
+    res = _run(*files, "--category", "nightstand", "--out", tmp_path / "old", "--force")
+    assert res.exit_code == 2 and "No space left on device" in res.output
+    # nothing new on disk (no half case, no hidden temporary folder), the old case untouched
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) == before
+    assert load_case(tmp_path / "old").furniture.category == "chair"
+    monkeypatch.setattr(gopi_geo.io, "save_case", real)
+    assert _run(*files, "--category", "nightstand", "--out", tmp_path / "old", "--force").exit_code == 0
+    assert load_case(tmp_path / "old").furniture.category == "nightstand"
