@@ -209,10 +209,11 @@ def _fail(args, status: str, err: str, seconds: float) -> dict:
 
 
 def run_batch(jobs: list, cfg: ExecutorConfig, stop=lambda: False, on_result=lambda i, rec: None,
-              progress: bool = True, desc: str | None = None) -> None:
+              progress: bool = True, desc: str | None = None, fn=None) -> None:
     """Place ``jobs`` (tuples: case, method, k, seed, weights, mask, out path, viz, glb) on the
     executor; ``on_result(i, record)`` for each as its outputs are written (here, the one writer).
-    With Ray, the case folders and custom weights travel through Ray (``cfg.ship_inputs``)."""
+    With Ray, the case folders and custom weights travel through Ray (``cfg.ship_inputs``). ``fn``:
+    the task function (default ``_place_task``; tests wrap it)."""
     shared = None
     ship = cfg.backend == "ray" and cfg.ship_inputs
     if ship and jobs and jobs[0][4]:
@@ -220,7 +221,7 @@ def run_batch(jobs: list, cfg: ExecutorConfig, stop=lambda: False, on_result=lam
         shared = {"weights": {"name": w.name,
                               "files": {p.name: p.read_bytes() for p in (w, Path(str(w) + ".json")) if p.is_file()}}}
     tasks = [Task(str(i), (pack_dir(j[0]),) + tuple(j[1:]) if ship else j) for i, j in enumerate(jobs)]
-    for o in execute(_place_task, tasks, cfg, shared=shared, stop=stop, progress=progress, desc=desc, unit="case"):
+    for o in execute(fn or _place_task, tasks, cfg, shared=shared, stop=stop, progress=progress, desc=desc, unit="case"):
         i = int(o.key)
         on_result(i, _land(jobs[i], o))
 

@@ -1,0 +1,117 @@
+"""The executor on a real local Ray (issue 20): the same 20 cases placed with the local and the Ray
+backend give identical placement files (timing aside); a task that kills its own worker once is
+retried and every case lands exactly once; an emulated two-node cluster gets tasks on both nodes.
+Each test starts and stops its own small Ray instance (1-2 CPUs, no dashboard)."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from gopi_geo.cli import main
+from gopi_geo.cli import place as P
+from gopi_geo.executor import ExecutorConfig, Task, execute
+
+ray = pytest.importorskip("ray")  # the dev extra installs it; CI has it
+TINY = Path(__file__).parents[1] / "data" / "tiny"
+RAY_OPTS = dict(include_dashboard=False, log_to_driver=False, object_store_memory=80 * 2**20)
+ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])  # Ray's workers do not import the tests
+
+
+@pytest.fixture(scope="module")
+def twenty(tmp_path_factory):
+    """20 case folders c00_NAME .. c19_NAME: the 12 of the tiny split, then 8 of them again."""
+    root = tmp_path_factory.mktemp("twenty")
+    cases = sorted(p for s in ("train", "val", "test") for p in (TINY / s).iterdir() if p.is_dir())
+    assert len(cases) == 12
+    for i in range(20):
+        shutil.copytree(cases[i % 12], root / f"c{i:02d}_{cases[i % 12].name}")
+    out = sorted(root.iterdir())
+    assert len(out) == 20
+    return out
+
+
+def _placements(d: Path) -> dict:
+    res = {}
+    for p in sorted(d.glob("*.json")):
+        if p.name != "summary.json":
+            j = json.loads(p.read_text())
+            j.pop("timing_s")
+            res[p.name] = j
+    return res
+
+
+def test_local_and_ray_place_the_same_20_cases_identically(tmp_path, twenty):
+    assert not ray.is_initialized()
+    r = CliRunner()
+    res = r.invoke(main, ["place", *map(str, twenty), "--method", "geo", "--out-dir", str(tmp_path / "local"), "--workers", "2"])
+    assert res.exit_code == 0, res.output
+    res = r.invoke(main, ["place", *map(str, twenty), "--method", "geo", "--out-dir", str(tmp_path / "ray"), "--workers", "2",
+                          "--backend", "ray"])  # starts a local Ray instance, ships the cases through it, stops it
+    assert res.exit_code == 0, res.output
+    assert not ray.is_initialized()
+    a, b = _placements(tmp_path / "local"), _placements(tmp_path / "ray")
+    assert len(a) == 20 and a == b
+    s = json.loads((tmp_path / "ray" / "summary.json").read_text())
+    assert s["counts"]["placed"] + s["counts"]["infeasible"] == 20
+
+
+def place_killing_once(job, shared):
+    """The place task, but the first attempt at case c01_* kills its own worker process."""
+    marker = Path(job[6]).with_suffix(".attempted")
+    if Path(P.origin_of(job[0])).name.startswith("c01_") and not marker.exists():
+        marker.write_text(str(os.getpid()))
+        os._exit(1)
+    return P._place_task(job, shared)
+
+
+@pytest.fixture()
+def local_ray():
+    ray.init(num_cpus=2, **RAY_OPTS)
+    yield
+    ray.shutdown()
+
+
+def test_a_task_that_kills_its_worker_is_retried_and_every_case_lands_once(tmp_path, twenty, local_ray):
+    cases = twenty[:8]  # c00 .. c07: one killer; chunk size 4 becomes 2 for 8 tasks on 2 CPUs (its neighbour is re-run too)
+    jobs = [(c, "trivial", None, 0, None, "auto", tmp_path / f"{c.name}.json", False, False) for c in cases]
+    landed = []
+    P.run_batch(jobs, ExecutorConfig(backend="ray", workers=2, chunk_size=4), fn=place_killing_once,
+                on_result=lambda i, rec: landed.append((i, rec["status"])), progress=False)
+    killers = list(tmp_path.glob("*.attempted"))
+    assert [k.stem for k in killers] == [cases[1].name]  # the worker was killed once ...
+    assert sorted(i for i, _ in landed) == list(range(8))  # ... and every case landed exactly once
+    assert {s for _, s in landed} <= {"placed", "infeasible"}
+    for c in cases:
+        assert json.loads((tmp_path / f"{c.name}.json").read_text())["method"] == "trivial"
+
+
+def where(payload, shared):
+    time.sleep(payload)
+    return ray.get_runtime_context().get_node_id()
+
+
+def test_an_emulated_two_node_cluster_gets_tasks_on_both_nodes():
+    from ray.cluster_utils import Cluster
+
+    node = dict(num_cpus=1, object_store_memory=80 * 2**20)
+    cluster = Cluster(initialize_head=True, head_node_args=dict(node, include_dashboard=False))
+    try:
+        cluster.add_node(**node)
+        cluster.wait_for_nodes()
+        ray.init(address=cluster.address, log_to_driver=False)
+        cfg = ExecutorConfig(backend="ray", ray_address=cluster.address, chunk_size=1)
+        outs = list(execute(where, [Task(str(i), 0.3) for i in range(8)], cfg, progress=False))
+        assert sorted(o.key for o in outs) == [str(i) for i in range(8)] and all(o.ok for o in outs)
+        nodes = {o.value for o in outs}
+        assert len(nodes) == 2 and nodes == {o.node for o in outs}
+        assert nodes == {n["NodeID"] for n in ray.nodes() if n["Alive"]}
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
