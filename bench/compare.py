@@ -1,8 +1,9 @@
 """Run placement methods on a benchmark split and score them: ``gopi-geo bench compare``.
 
-For each (method, case) a fresh worker process (``multiprocessing``, fork, one task per process) loads
-the case, calls the method under a per-case timeout, writes ``placements/<method>/<case>.json``, then
-(and only then) reads reference.json and measures the pose with ``gopi_geo.bench.metrics``. ``gt``
+Each (method, case) is one task of the batch executor (``gopi_geo.executor``: forked worker processes
+of this machine by default, or Ray): it loads the case, calls the method under a per-case timeout,
+then (and only then) reads reference.json and measures the pose with ``gopi_geo.bench.metrics``;
+this process writes ``placements/<method>/<case>.json`` as the results come back. ``gt``
 scores the reference pose itself. A method that raises or times out on a case scores a failure there
 (every metric fails) and is counted in the report.
 
@@ -19,19 +20,20 @@ from __future__ import annotations
 
 import json
 import math
-import multiprocessing as mp
 import os
 import resource
 import signal
 import threading
 import time
 import traceback
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from gopi_geo.config import ExecutorConfig
 from gopi_geo.errors import GopiInputError
+from gopi_geo.executor import Task, execute, local_dir, pack_dir
 from gopi_geo.io.cases import list_cases
 from gopi_geo.types import Placement
 
@@ -48,7 +50,8 @@ class CompareConfig:
     ``CandidateConfig.mask``; None = the default): passed to every method call; limit: at most this many cases (None =
     all); metric: how measurements are made; tasks_per_worker: cases a worker process runs before it is
     replaced (None = it lives for the whole run, so a method's models load once per worker, as in
-    `gopi-geo place`; 1 = a fresh process per case)."""
+    `gopi-geo place`; 1 = a fresh process per case); backend, ray_address, chunk_size: the executor's
+    (``ExecutorConfig``; with Ray, ``workers`` is the CPUs of the local instance it starts)."""
 
     workers: int = 2
     timeout_s: float = 120.0
@@ -59,6 +62,17 @@ class CompareConfig:
     limit: int | None = None
     tasks_per_worker: int | None = None
     metric: M.MetricConfig = field(default_factory=M.MetricConfig)
+    backend: str = "local"
+    ray_address: str | None = None
+    chunk_size: int = ExecutorConfig().chunk_size
+
+    def executor(self) -> ExecutorConfig:
+        """The executor's configuration: workers <= 0 runs in this process; the per-case limit is
+        enforced in the task (``run_one``), the executor's (twice it, plus 2 minutes) only stops a
+        worker stuck in native code; workers are forked, so methods registered at run time reach them."""
+        return replace(ExecutorConfig(), backend=self.backend, workers=max(1, self.workers), ray_address=self.ray_address,
+                       chunk_size=self.chunk_size, timeout_s=self.timeout_s * 2 + 120.0, start_method="fork",
+                       in_process=self.workers <= 0 and self.backend == "local", tasks_per_worker=self.tasks_per_worker)
 
 
 def _case_key(case_dir: Path, data: Path) -> str:
@@ -88,10 +102,29 @@ def _rss_mb() -> float:
 
 def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dict:
     """Run ``method`` on one case and measure the result; never raises (errors go into the record).
+    Writes the placement to ``out_dir/placements/METHOD/KEY.json`` (``out_dir`` None: not written).
 
     Returns {method, case, status ("ok" | "error" | "timeout"), error, latency_s, load_s, peak_rss_mb,
     rss_delta_mb, category, support, room_type, open_mask, measured (metrics.measure dict or None)}.
     """
+    rec, placement = measure_one(method, case_dir, key, cfg)
+    if out_dir is not None and placement is not None:
+        placement.save(placement_path(out_dir, method, key))
+    return rec
+
+
+def placement_path(out_dir, method: str, key: str) -> Path:
+    return Path(out_dir) / "placements" / method / f"{key}.json"
+
+
+def measure_one(method: str, case_dir, key: str, cfg: CompareConfig) -> tuple[dict, Placement | None]:
+    """``run_one`` without the writing: the record and the placement (None when it failed). The case
+    is a folder, or a ``Packed`` one (shipped to a worker that shares no file system)."""
+    with local_dir(case_dir) as local:
+        return _measure(method, local, key, cfg)
+
+
+def _measure(method: str, case_dir, key: str, cfg: CompareConfig) -> tuple[dict, Placement | None]:
     from gopi_geo.io import load_case, load_reference
     from gopi_geo.methods import run_method
 
@@ -136,8 +169,6 @@ def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dic
         placement = None
     rec["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     rec["rss_delta_mb"] = rec["peak_rss_mb"] - rss0
-    if out_dir is not None and placement is not None:
-        placement.save(Path(out_dir) / "placements" / method / f"{key}.json")
     # the reference is read only now, after the method has returned
     try:
         ref = load_reference(case_dir)
@@ -149,19 +180,28 @@ def run_one(method: str, case_dir, key: str, out_dir, cfg: CompareConfig) -> dic
             rec["measured"] = M.measure(placement, case, ref, cfg.metric)
     except Exception as exc:
         rec.update(status="error", error=f"scoring failed: {type(exc).__name__}: {exc}", measured=None)
-    return rec
+    if placement is not None:
+        placement.trace = None  # not sent back between processes
+    return rec, placement
 
 
-def _task(args):
-    return run_one(*args)
+def _task(payload, shared=None) -> tuple[dict, Placement | None]:
+    return measure_one(*payload)
+
+
+def _lost(method: str, key: str, o) -> dict:
+    """The record of a (method, case) whose worker died or got stuck: a failure on that case."""
+    status = "timeout" if o.status == "timeout" else "error"
+    err = "worker did not return" if o.status == "timeout" else o.error
+    return {"method": method, "case": key, "status": status, "measured": None, "error": err, "latency_s": None,
+            "load_s": None}
 
 
 # ----------------------------------------------------------------------------- the run
 def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = CompareConfig(), progress: bool = True) -> list[dict]:
-    """Run every method in ``methods`` (names; ``"gt"`` = the reference) on every case of ``split``.
+    """Run every method in ``methods`` (names; ``"gt"`` = the reference) on every case of ``split``
+    on the executor (``cfg.executor()``); this process writes the placements as they come back.
     Returns the records (see ``run_one``), ordered by method then case."""
-    from tqdm import tqdm
-
     from gopi_geo.methods import get_method
 
     data = Path(data)
@@ -174,41 +214,22 @@ def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = Compar
     for m in methods:  # fail fast on unknown names, in the parent
         if m != GT:
             get_method(m)
-    tasks = [(m, c, _case_key(c, data), out, cfg) for m in methods for c in cases]
-    records = []
-    bar = tqdm(total=len(tasks), desc="compare", unit="case", disable=not progress)
-    if cfg.workers <= 0:
-        for t in tasks:
-            records.append(_task(t))
-            bar.update()
-    else:
-        ctx = mp.get_context("fork")
-        # the per-case timeout is enforced inside the worker (SIGALRM); this outer deadline only catches a
-        # worker stuck in native code that never returns to the interpreter
-        deadline = time.monotonic() + (cfg.timeout_s * 2 + 120.0) * math.ceil(len(tasks) / cfg.workers)
-        by_task = {}
-        with ctx.Pool(cfg.workers, maxtasksperchild=cfg.tasks_per_worker) as pool:
-            pending = [(t, pool.apply_async(_task, (t,))) for t in tasks]
-            while pending:
-                ready = [ar.ready() for _, ar in pending]
-                still = [p for p, r in zip(pending, ready) if not r]
-                for (t, ar), r in zip(pending, ready):
-                    if r:
-                        by_task[(t[0], t[2])] = ar.get()
-                        bar.update()
-                if still and time.monotonic() > deadline:
-                    for t, _ in still:
-                        by_task[(t[0], t[2])] = {"method": t[0], "case": t[2], "status": "timeout", "measured": None,
-                                                 "error": "worker did not return", "latency_s": None, "load_s": None}
-                        bar.update()
-                    pool.terminate()
-                    still = []
-                if len(still) == len(pending):
-                    time.sleep(0.02)
-                pending = still
-        records = [by_task[(t[0], t[2])] for t in tasks]
-    bar.close()
-    return records
+    ecfg = cfg.executor()
+    ship = ecfg.backend == "ray" and ecfg.ship_inputs
+    packed = {c: pack_dir(c) for c in cases} if ship else {}
+    pairs = [(m, c, _case_key(c, data)) for m in methods for c in cases]
+    tasks = [Task(f"{m}/{key}", (m, packed.get(c, c), key, cfg)) for m, c, key in pairs]
+    by_task = {}
+    for o in execute(_task, tasks, ecfg, progress=progress, desc="compare", unit="case"):
+        m, key = o.key.split("/", 1)
+        if o.ok:
+            rec, placement = o.value
+            if out is not None and placement is not None:
+                placement.save(placement_path(out, m, key))
+        else:
+            rec = _lost(m, key, o)
+        by_task[o.key] = rec
+    return [by_task[t.key] for t in tasks]
 
 
 # ----------------------------------------------------------------------------- summary

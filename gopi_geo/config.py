@@ -51,6 +51,7 @@ class ExecutorConfig:
     max_retries: int = 3  # ray: re-runs of a task whose worker was lost (local: a dead worker is the task's record)
     ship_inputs: bool = True  # ray: input folders travel through Ray as bytes (no shared file system needed)
     start_method: str = "spawn"  # local: multiprocessing start method ("fork" shares the parent's registrations)
+    in_process: bool | None = None  # local: run the tasks in this process (None: when there is one worker)
     tasks_per_worker: int | None = None  # local: a worker is replaced after this many tasks (None = never)
     object_store_mb: float = 256.0  # ray: object store of a local instance it starts (inputs, results, weights)
 

@@ -74,8 +74,18 @@ def write_scene(out: str, seed: int, split: str, scene: int, first: int, n_views
     return written
 
 
-def _work(args):
-    return write_scene(*args)
+def _scene_task(payload, shared=None) -> list:
+    """The executor's task: one scene generated and written into a temporary folder of this worker,
+    sent back as bytes [(case name, {relative path: bytes})] for the driver, the one writer."""
+    import tempfile
+
+    from gopi_geo.executor import read_dir
+
+    seed, split, scene, first, n_views, cfg = payload
+    with tempfile.TemporaryDirectory(prefix="gopi_scene_") as tmp:
+        (Path(tmp) / split).mkdir()
+        write_scene(tmp, seed, split, scene, first, n_views, cfg)
+        return [(case_name(split, first + v), read_dir(Path(tmp) / case_name(split, first + v))) for v in range(n_views)]
 
 
 def config_json(cfg: GeneratorConfig) -> dict:
@@ -84,8 +94,12 @@ def config_json(cfg: GeneratorConfig) -> dict:
 
 
 def make_dataset(out, n_train: int, n_val: int, n_test: int, seed: int = 0, workers: int = 1,
-                 cfg: GeneratorConfig = GeneratorConfig(), progress: bool = True) -> dict:
-    """Generate (or finish) a dataset under ``out``; returns the manifest (also written to out/manifest.json)."""
+                 cfg: GeneratorConfig = GeneratorConfig(), progress: bool = True, executor=None) -> dict:
+    """Generate (or finish) a dataset under ``out``; returns the manifest (also written to out/manifest.json).
+    Each scene is a task of the batch executor (``executor``: an ExecutorConfig; default: ``workers``
+    local processes); this process writes each case folder (complete, then renamed) as it comes back."""
+    from gopi_geo.config import ExecutorConfig
+    from gopi_geo.executor import Task, execute, write_dir_atomic
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     counts = {"train": n_train, "val": n_val, "test": n_test}
@@ -114,22 +128,20 @@ def make_dataset(out, n_train: int, n_val: int, n_test: int, seed: int = 0, work
             if not all((out / case_name(s, i0 + v)).is_dir() for v in range(k))]
     total = sum(counts.values())
     todo = sum(j[-1] for j in jobs)
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, initial=total - todo, unit="case", disable=not progress, smoothing=0.05)
+    ecfg = executor if executor is not None else replace(ExecutorConfig(), workers=workers, memory_mb=None)
+    wcfg = cfg if ecfg.backend == "local" and ecfg.workers <= 1 else replace(cfg, nthreads=1)
+    tasks = [Task(f"{s}/{j}", (sd, s, j, i0, k, wcfg), units=k) for _, sd, s, j, i0, k in jobs]
     t0 = time.time()
-    if workers <= 1:
-        for j in jobs:
-            write_scene(*j, cfg)
-            bar.update(j[-1])
-    else:
-        import multiprocessing as mp
-
-        wcfg = replace(cfg, nthreads=1)
-        with mp.get_context("spawn").Pool(workers) as pool:
-            for n, j in zip(pool.imap(_work, [j + (wcfg,) for j in jobs], chunksize=1), jobs):
-                bar.update(j[-1])
-    bar.close()
-    manifest["last_run"] = {"cases_generated": todo, "seconds": round(time.time() - t0, 2), "workers": workers}
+    failed = {}
+    for o in execute(_scene_task, tasks, ecfg, progress=progress, unit="case", initial=total - todo, total=total):
+        if not o.ok:  # that scene's cases are not written (a re-run tries them again); the others go on
+            failed[o.key] = o.error
+            continue
+        for nm, files in o.value:
+            if not (out / nm).is_dir():
+                write_dir_atomic(out / nm, files)
+    manifest["last_run"] = {"cases_generated": todo - sum(t.units for t in tasks if t.key in failed),
+                            "seconds": round(time.time() - t0, 2), "workers": ecfg.workers, "backend": ecfg.backend,
+                            "failed_scenes": failed}
     mpath.write_text(json.dumps(manifest, indent=1))
     return manifest

@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from ..config import MASK_MODES
+from .batch_options import executor_config, executor_options
 
 
 @click.group()
@@ -37,7 +38,8 @@ def _res(value: str, name: str) -> tuple[int, int]:
 @click.option("--noise/--no-noise", default=False, show_default=True,
               help="f3d-v1 only: its depth noise model (grazing-angle holes, dropout)")
 @click.option("--mesh/--no-mesh", "with_mesh", default=False, show_default=True, help="also write furniture/mesh.ply")
-def make_cmd(out, n_train, n_val, n_test, seed, workers, resolution, object_resolution, preset, noise, with_mesh):
+@executor_options
+def make_cmd(out, n_train, n_val, n_test, seed, workers, resolution, object_resolution, preset, noise, with_mesh, **executor):
     """Generate (or resume) a procedural Front3D-Insertion-style benchmark."""
     from ..bench.generator.dataset import make_dataset
     from ..bench.generator.presets import preset_config
@@ -47,9 +49,14 @@ def make_cmd(out, n_train, n_val, n_test, seed, workers, resolution, object_reso
         raise click.UsageError("--noise is the f3d-v1 noise model; the hard preset always models a depth sensor")
     cfg = preset_config(preset, width=w, height=h, object_resolution=object_resolution, noise=noise,
                         with_mesh=with_mesh)
-    m = make_dataset(out, n_train, n_val, n_test, seed=seed, workers=workers, cfg=cfg)
+    ecfg = executor_config(workers=workers, memory_mb=None, **executor)
+    m = make_dataset(out, n_train, n_val, n_test, seed=seed, workers=workers, cfg=cfg, executor=ecfg)
     r = m["last_run"]
     click.echo(f"{out}: {sum(len(v) for v in m['splits'].values())} cases; generated {r['cases_generated']} in {r['seconds']} s")
+    for scene, err in r["failed_scenes"].items():
+        click.echo(f"error: scene {scene}: {err} (not written; run the same command again to retry)", err=True)
+    if r["failed_scenes"]:
+        raise SystemExit(1)
 
 
 @bench.command("show")
@@ -70,7 +77,8 @@ def show_cmd(case, out, dpi):
 @click.option("--methods", default="gt,trivial", show_default=True,
               help="Comma-separated method names ('gt' = the reference poses; see gopi_geo.methods) or module:function.")
 @click.option("--out", type=click.Path(path_type=Path), required=True, help="Report folder, e.g. reports/NAME/.")
-@click.option("--workers", default=2, show_default=True, help="Parallel worker processes (0 = in this process).")
+@click.option("--workers", default=2, show_default=True,
+              help="Parallel worker processes (0 = in this process), or with --backend ray the CPUs of the Ray instance it starts.")
 @click.option("--timeout", "timeout_s", default=120.0, show_default=True, help="Per-case limit on the method call, seconds.")
 @click.option("--seed", default=0, show_default=True, type=click.IntRange(0), help="Seed passed to every method call.")
 @click.option("--k", default=None, type=click.IntRange(1), help="Alternatives per placement (default: each method's).")
@@ -79,13 +87,15 @@ def show_cmd(case, out, dpi):
               help="Trained ranker weights for the learned methods (env GOPI_GEO_WEIGHTS; default: the shipped ones).")
 @click.option("--limit", default=None, type=int, help="Only the first N cases of the split.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG curves.")
-def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights, mask, limit, no_plots):
+@executor_options
+def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights, mask, limit, no_plots, **executor):
     """Run METHODS on every case of SPLIT under DATA; write placements/, results.json, table.md, plots."""
     from ..bench.compare import CompareConfig, compare
 
+    executor_config(workers=max(1, workers), **executor)  # the options' errors (ray missing) before any work
     names = [m.strip() for m in methods.split(",") if m.strip()]
     res = compare(data, split, names, out, CompareConfig(workers=workers, timeout_s=timeout_s, seed=seed, k=k, weights=weights, mask=mask,
-                                                           limit=limit),
+                                                           limit=limit, **executor),
                   plots=not no_plots)
     for m, s in res["summary"].items():
         r = s["rates"]["medium"]

@@ -53,7 +53,7 @@ def execute(fn, tasks, cfg: ExecutorConfig = ExecutorConfig(), shared=None, stop
         raise GopiInputError("tasks", "two tasks have the same key")
     if cfg.backend == "ray":
         from .ray_backend import run_ray as run
-    elif cfg.workers > 1 and len(tasks) > 1:
+    elif not (cfg.workers == 1 or len(tasks) <= 1 if cfg.in_process is None else cfg.in_process):
         from .local import run_processes as run
     else:
         from .local import run_inline as run
