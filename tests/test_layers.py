@@ -10,7 +10,8 @@ PACKAGES = {"gopi_geo": ROOT / "gopi_geo", "gopi_geo.scorer": ROOT / "scorer", "
 LAYERS = [
     ("gopi_geo.cli", 6), ("gopi_geo.bench", 5), ("gopi_geo.scorer", 4), ("gopi_geo.api", 3), ("gopi_geo.methods", 3),
     ("gopi_geo.capture", 3),
-    ("gopi_geo.placer", 2), ("gopi_geo.viz", 2), ("gopi_geo.export", 2), ("gopi_geo.geometry", 1), ("gopi_geo", 0),
+    ("gopi_geo.placer", 2), ("gopi_geo.viz", 2), ("gopi_geo.export", 2), ("gopi_geo.generate", 2), ("gopi_geo.geometry", 1),
+    ("gopi_geo", 0),
 ]
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from . import __version__
 from .generate import SPLITS, GeneratorConfig, generate_scene
+from .truth import write_truth
 
 BLOCK = 4096
 
@@ -57,9 +58,9 @@ def write_scene(out: str, seed: int, split: str, scene: int, first: int, n_views
     names = [case_name(split, first + v) for v in range(n_views)]
     if all((out / nm).is_dir() for nm in names):
         return 0
-    cases = generate_scene(seed, split, scene, n_views, cfg)
+    cases = generate_scene(seed, split, scene, n_views, cfg, truth=True)
     written = 0
-    for nm, (case, ref) in zip(names, cases):
+    for nm, (case, ref, truth) in zip(names, cases):
         final = out / nm
         if final.is_dir():
             continue
@@ -69,6 +70,7 @@ def write_scene(out: str, seed: int, split: str, scene: int, first: int, n_views
             shutil.rmtree(tmp)
         case.name = final.name
         save_case(case, tmp, ref)
+        write_truth(tmp, truth["rgb"], truth["object_mask"])  # benchmark-only files (truth.py), never read by load_case
         os.replace(tmp, final)
         written += 1
     return written

@@ -349,7 +349,7 @@ def make_view(W: SceneWorld, seed: int, split: str, scene: int, view: int, cfg: 
         if reported is not cam or cfg.sensors or cfg.mask_model != "tight":  # f3d-v1 references stay as they were
             ref.extra.update({"sensor": sensor, "mask_model": cfg.mask_model,
                               "true_camera": {"K": cam.K.tolist(), "T_world_from_camera": cam.T_world_from_camera.tolist()}})
-        return Case(scene_obs, prior, ""), ref, k
+        return Case(scene_obs, prior, ""), ref, k, {"rgb": rgb, "object_mask": m}  # truth: the benchmark's only (truth.py)
     return None
 
 
@@ -371,9 +371,11 @@ def _clutter_json(W: SceneWorld, c) -> dict:
             "yaw": float(room.yaw + c.yaw)}
 
 
-def generate_scene(seed: int, split: str, scene: int, n_views: int, cfg: GeneratorConfig = GeneratorConfig(), max_attempts: int = 6):
-    """All ``n_views`` samples of one scene: list of (Case, Reference). A scene whose views cannot all be
-    made is regenerated (attempt + 1), deterministically."""
+def generate_scene(seed: int, split: str, scene: int, n_views: int, cfg: GeneratorConfig = GeneratorConfig(), max_attempts: int = 6,
+                   truth: bool = False):
+    """All ``n_views`` samples of one scene: list of (Case, Reference), or with ``truth`` of (Case, Reference,
+    {"rgb": (H, W, 3) uint8 unmasked image, "object_mask": (H, W) bool target's visible pixels}). A scene
+    whose views cannot all be made is regenerated (attempt + 1), deterministically."""
     for attempt in range(max_attempts):
         W = build_scene(seed, split, scene, attempt, cfg)
         cats = {it.category for it in W.layout.items}
@@ -385,7 +387,7 @@ def generate_scene(seed: int, split: str, scene: int, n_views: int, cfg: Generat
             if r is None:
                 break
             used.add(r[2])
-            out.append(r[:2])
+            out.append(r[:2] + ((r[3],) if truth else ()))
         if len(out) == n_views:
             return out
     raise RuntimeError(f"could not generate {split} scene {scene} (seed {seed}) in {max_attempts} attempts")

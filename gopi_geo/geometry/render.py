@@ -1,0 +1,291 @@
+"""Geometry-aligned projection of the posed furniture with the scene camera (the image stage's input).
+
+The furniture is drawn with the scene camera, its mesh when it has one (ray cast), else its coloured
+points as square splats whose side follows the depth (a point of the prior's 1 cm grid covers
+``splat_scale * f * spacing / z`` pixels), z-buffered among themselves and then against the observed
+scene depth: a furniture pixel is hidden where the observed scene is nearer by more than
+``zbuffer_eps`` (the test of ``projection.visibility_at``; inside M and where depth is missing the
+scene is unknown and hides nothing).
+
+Conventions (``geometry.projection``): pixel (u, v) = (column, row), integer coordinates are pixel
+centres; depth in metres along camera z, 0 = nothing; world z up, OpenCV camera, object frame with
+its origin at the bottom centre. Rectangles are (u0, v0, u1, v1) inclusive pixels.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from ..camera import Camera
+from ..config import FUSION_VOXEL, CheckConfig
+from ..errors import GopiInputError
+from ..types import FurniturePrior, Pose
+from .projection import visibility_at
+
+_Z_STEP = 1e-4  # m, depth quantum of the splat z-buffer key
+_IDX_BITS = 24  # point index bits of the key (up to 16.7 M points)
+_BIG = 2 ** 62  # the empty key (exact in float64: scipy's filters take cval as a float)
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """``render_furniture``: how the posed furniture is drawn."""
+
+    splat_spacing: float = FUSION_VOXEL  # m, the points' grid (the prior's fused 1 cm grid): a splat's world size
+    splat_scale: float = 1.5  # splat side = splat_scale * f * spacing / z px: covers the grid's diagonal gaps
+    max_splat_px: int = 25  # px, the largest splat side (a point very near the camera)
+    zbuffer_eps: float = CheckConfig().zbuffer_eps  # m, hidden where the observed scene is nearer by more than this
+    close_px: int = 1  # px, holes of the drawn mask up to about twice this are closed (colour of the nearest pixel)
+    use_mesh: bool = True  # draw the mesh when the furniture has one (else always the points)
+
+
+@dataclass(frozen=True, eq=False)
+class Projection:
+    """The posed furniture as the scene camera sees it. rgb (H, W, 3) uint8 (0 where not visible);
+    mask (H, W) bool, the visible pixels (after occlusion by the observed scene); depth (H, W) float32
+    metres along camera z of the visible pixels (0 elsewhere); drawn (H, W) bool, every pixel the
+    furniture covers before the scene's occlusion."""
+
+    rgb: np.ndarray
+    mask: np.ndarray
+    depth: np.ndarray
+    drawn: np.ndarray
+
+
+def _check_scene_arrays(camera: Camera, scene_depth, scene_mask):
+    shape = (camera.height, camera.width)
+    D = None if scene_depth is None else np.asarray(scene_depth, np.float32)
+    if D is not None and D.shape != shape:
+        raise GopiInputError("scene_depth", f"shape {D.shape} does not match camera {shape[0]}x{shape[1]}")
+    M = None if scene_mask is None else np.asarray(scene_mask, bool)
+    if M is not None and M.shape != shape:
+        raise GopiInputError("scene_mask", f"shape {M.shape} does not match camera {shape[0]}x{shape[1]}")
+    return D, M
+
+
+def splat_zbuffer(camera: Camera, points: np.ndarray, spacing: float, config: RenderConfig = RenderConfig()):
+    """Z-buffer of world points (N, 3) drawn as depth-sized square splats. Returns (index (H, W)
+    int64, the nearest point drawn at each pixel, -1 where none; depth (H, W) float32 metres along
+    camera z of that point, 0 where none)."""
+    H, W = camera.height, camera.width
+    rect, index_c, depth_c = _splat_crop(camera, points, spacing, config)
+    index = np.full((H, W), -1, np.int64)
+    depth = np.zeros((H, W), np.float32)
+    if rect is not None:
+        u0, v0, u1, v1 = rect
+        index[v0:v1 + 1, u0:u1 + 1] = index_c
+        depth[v0:v1 + 1, u0:u1 + 1] = depth_c
+    return index, depth
+
+
+def _splat_crop(camera: Camera, points: np.ndarray, spacing: float, config: RenderConfig):
+    """``splat_zbuffer`` inside the bounding rectangle of the splats: (rect (u0, v0, u1, v1) or None when
+    nothing is drawn, index (h, w) int64 (-1 = none), depth (h, w) float32)."""
+    P = np.asarray(points, np.float64)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise GopiInputError("points", f"expected shape Nx3, got {P.shape}")
+    if len(P) >= 2 ** _IDX_BITS:
+        raise GopiInputError("points", f"at most {2 ** _IDX_BITS - 1} points, got {len(P)}")
+    H, W = camera.height, camera.width
+    Pc = camera.world_to_camera(P)
+    z_all = Pc[:, 2]
+    front = np.flatnonzero(z_all > 1e-3)
+    z = z_all[front]
+    f = max(camera.fx, camera.fy)
+    iz = 1.0 / z
+    u = np.rint(camera.fx * Pc[front, 0] * iz + camera.cx)
+    v = np.rint(camera.fy * Pc[front, 1] * iz + camera.cy)
+    side = np.clip(np.ceil(config.splat_scale * f * spacing * iz), 1, config.max_splat_px).astype(np.int64)
+    half = side // 2 + 1
+    keep = (u >= -half) & (u < W + half) & (v >= -half) & (v < H + half)
+    if not keep.any():
+        return None, None, None
+    front, z, u, v, side = front[keep], z[keep], u[keep].astype(np.int64), v[keep].astype(np.int64), side[keep]
+    reach = side // 2 + 1
+    U0, V0 = max(int((u - reach).min()), 0), max(int((v - reach).min()), 0)
+    U1, V1 = min(int((u + reach).max()), W - 1), min(int((v + reach).max()), H - 1)
+    if U1 < U0 or V1 < V0:
+        return None, None, None
+    key = (np.minimum(np.rint(z / _Z_STEP), 2 ** (62 - _IDX_BITS) - 1).astype(np.int64) << _IDX_BITS) | front
+    pad = int(side.max())
+    best = np.full((V1 - V0 + 1 + 2 * pad, U1 - U0 + 1 + 2 * pad), _BIG, np.int64)  # margin: splats off the crop
+    for s in np.flatnonzero(np.bincount(side)):
+        sel = side == s
+        us, vs = u[sel] - U0 + pad, v[sel] - V0 + pad
+        r = int(s)  # this class's window: every pixel its splats reach
+        a0, b0, a1, b1 = int(us.min()) - r, int(vs.min()) - r, int(us.max()) + r, int(vs.max()) + r
+        a0, b0 = max(a0, 0), max(b0, 0)
+        a1, b1 = min(a1, best.shape[1] - 1), min(b1, best.shape[0] - 1)
+        buf = np.full((b1 - b0 + 1, a1 - a0 + 1), _BIG, np.int64)
+        np.minimum.at(buf, (vs - b0, us - a0), key[sel])
+        if s > 1:
+            buf = ndimage.minimum_filter(buf, size=int(s), mode="constant", cval=_BIG)
+        np.minimum(best[b0:b1 + 1, a0:a1 + 1], buf, out=best[b0:b1 + 1, a0:a1 + 1])
+    best = best[pad:pad + V1 - V0 + 1, pad:pad + U1 - U0 + 1]
+    hit = best != _BIG
+    index = np.where(hit, best & (2 ** _IDX_BITS - 1), -1)
+    depth = np.where(hit, z_all[np.maximum(index, 0)], 0.0).astype(np.float32)
+    return (U0, V0, U1, V1), index, depth
+
+
+def raycast_mesh(camera: Camera, vertices: np.ndarray, faces: np.ndarray):
+    """Ray cast a world-frame triangle mesh (vertices (V, 3) metres, faces (F, 3) int) with the camera.
+    Returns (face (H, W) int64, -1 = miss; depth (H, W) float32 metres along camera z, 0 = miss; points
+    (H, W, 3) float64 world hit points, 0 at misses). Rays are cast only in the bounding rectangle of
+    the projected vertices."""
+    import open3d as o3d
+
+    V = np.asarray(vertices, np.float64)
+    F = np.asarray(faces, np.int64)
+    H, W = camera.height, camera.width
+    face = np.full((H, W), -1, np.int64)
+    depth = np.zeros((H, W), np.float32)
+    pts = np.zeros((H, W, 3))
+    uv, z = camera.project(V)
+    if not np.any(z > 1e-3) or len(F) == 0:
+        return face, depth, pts
+    if np.all(z > 1e-3):
+        lo, hi = np.floor(uv.min(0)) - 1, np.ceil(uv.max(0)) + 1
+        u0, v0 = int(max(lo[0], 0)), int(max(lo[1], 0))
+        u1, v1 = int(min(hi[0], W - 1)), int(min(hi[1], H - 1))
+    else:  # the mesh crosses the camera plane: the whole image
+        u0, v0, u1, v1 = 0, 0, W - 1, H - 1
+    if u1 < u0 or v1 < v0:
+        return face, depth, pts
+    uu, vv = np.meshgrid(np.arange(u0, u1 + 1, dtype=np.float64), np.arange(v0, v1 + 1, dtype=np.float64))
+    dirs = camera.rays(np.stack([uu.ravel(), vv.ravel()], -1))
+    rays = np.empty((len(dirs), 6), np.float32)
+    rays[:, :3] = camera.center
+    rays[:, 3:] = dirs
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(V.astype(np.float32)), o3d.core.Tensor(F.astype(np.uint32)))
+    ans = scene.cast_rays(o3d.core.Tensor(rays), nthreads=1)
+    t = ans["t_hit"].numpy()
+    prim = ans["primitive_ids"].numpy().view(np.int32).astype(np.int64)
+    hit = np.isfinite(t) & (prim >= 0)
+    win = (slice(v0, v1 + 1), slice(u0, u1 + 1))
+    shape = (v1 - v0 + 1, u1 - u0 + 1)
+    face[win] = np.where(hit, prim, -1).reshape(shape)
+    depth[win] = np.where(hit, t, 0.0).astype(np.float32).reshape(shape)
+    pts[win] = np.where(hit[:, None], camera.center + np.where(hit, t, 0.0)[:, None] * dirs, 0.0).reshape(shape + (3,))
+    return face, depth, pts
+
+
+def _close_holes(index: np.ndarray, close_px: int) -> np.ndarray:
+    """Fill small holes of a drawn index image (H, W) int64 (-1 = empty) from the nearest drawn pixel."""
+    drawn = index >= 0
+    if close_px <= 0 or not drawn.any():
+        return index
+    closed = ndimage.binary_closing(drawn, structure=np.ones((3, 3), bool), iterations=close_px, border_value=0)
+    holes = closed & ~drawn
+    if not holes.any():
+        return index
+    _, (iv, iu) = ndimage.distance_transform_edt(~drawn, return_indices=True)
+    out = index.copy()
+    out[holes] = index[iv[holes], iu[holes]]
+    return out
+
+
+def posed_geometry(furniture: FurniturePrior, pose: Pose, scale: float = 1.0):
+    """World-frame points (N, 3) of the furniture at ``pose``, scaled by ``scale`` about its origin (the
+    bottom centre), and its posed mesh as (vertices (V, 3), faces (F, 3)) or None."""
+    if not (np.isfinite(scale) and scale > 0):
+        raise GopiInputError("scale", f"must be a positive number, got {scale!r}")
+    T = pose.matrix
+    R, t = T[:3, :3] * float(scale), T[:3, 3]
+    pts = furniture.points @ R.T + t
+    mesh = None
+    if furniture.mesh is not None:
+        mesh = (np.asarray(furniture.mesh.vertices, np.float64) @ R.T + t, np.asarray(furniture.mesh.faces, np.int64))
+    return pts, mesh
+
+
+def render_furniture(camera: Camera, furniture: FurniturePrior, pose: Pose, scene_depth=None, scene_mask=None,
+                     scale: float = 1.0, config: RenderConfig = RenderConfig()) -> Projection:
+    """Draw ``furniture`` at ``pose`` (scaled by ``scale``) with the scene ``camera``, hidden by the
+    observed ``scene_depth`` (H, W) metres (0 = unknown) outside ``scene_mask`` (H, W) bool (M: unknown).
+    Without scene depth nothing is hidden. The mesh is drawn when there is one (coloured by the nearest
+    furniture point), else the points as splats. Returns a ``Projection``."""
+    if not isinstance(camera, Camera):
+        raise GopiInputError("camera", f"expected a Camera, got {type(camera).__name__}")
+    if not isinstance(pose, Pose):
+        raise GopiInputError("pose", f"expected a Pose, got {type(pose).__name__}")
+    D, M = _check_scene_arrays(camera, scene_depth, scene_mask)
+    pts, mesh = posed_geometry(furniture, pose, scale)
+    H, W = camera.height, camera.width
+    if mesh is not None and config.use_mesh:
+        from scipy.spatial import cKDTree
+
+        face, zimg, hits = raycast_mesh(camera, *mesh)
+        drawn = face >= 0
+        rgb = np.zeros((H, W, 3), np.uint8)
+        if drawn.any():
+            _, nearest = cKDTree(pts).query(hits[drawn], k=1)
+            rgb[drawn] = furniture.colors[nearest]
+    else:
+        rect, index, zc = _splat_crop(camera, pts, config.splat_spacing * float(scale), config)
+        face = np.full((H, W), -1, np.int64)
+        zimg = np.zeros((H, W), np.float32)
+        rgb = np.zeros((H, W, 3), np.uint8)
+        if rect is not None:
+            u0, v0, u1, v1 = rect
+            win = (slice(v0, v1 + 1), slice(u0, u1 + 1))
+            index = _close_holes(index, config.close_px)
+            ok = index >= 0
+            z_all = camera.world_to_camera(pts)[:, 2] if (ok & (zc == 0)).any() else None
+            if z_all is not None:  # closed holes take the depth of the point whose colour they took
+                zc = np.where(ok, z_all[np.maximum(index, 0)], 0.0).astype(np.float32)
+            face[win], zimg[win] = index, zc
+            rgb[win] = np.where(ok[..., None], furniture.colors[np.maximum(index, 0)], 0)
+        drawn = face >= 0
+    visible = drawn.copy()
+    u0, v0, u1, v1 = bounding_rect(drawn)
+    if D is not None and u1 >= u0:
+        win = (slice(v0, v1 + 1), slice(u0, u1 + 1))
+        dc = drawn[win]
+        flat = np.flatnonzero(dc)
+        vis = np.zeros(dc.size, bool)
+        vis[flat] = visibility_at(flat, zimg[win].reshape(-1)[flat], np.ones(len(flat), bool), D[win],
+                                  None if M is None else M[win], config.zbuffer_eps)
+        visible[win] = vis.reshape(dc.shape)
+        hidden = dc & ~visible[win]
+        rgb[win][hidden] = 0
+        zimg[win][hidden] = 0.0
+    depth = zimg
+    for a in (rgb, visible, depth, drawn):
+        a.setflags(write=False)
+    return Projection(rgb, visible, depth, drawn)
+
+
+def bounding_rect(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """Inclusive bounding rectangle (u0, v0, u1, v1) of a (H, W) bool mask; (-1, -1, -2, -2) when empty."""
+    m = np.asarray(mask, bool)
+    rows, cols = np.flatnonzero(m.any(1)), np.flatnonzero(m.any(0))
+    if len(rows) == 0:
+        return (-1, -1, -2, -2)
+    return (int(cols[0]), int(rows[0]), int(cols[-1]), int(rows[-1]))
+
+
+def rect_mask(rect, shape) -> np.ndarray:
+    """(H, W) bool of an inclusive rectangle (u0, v0, u1, v1) (clipped to the image; empty for an empty one)."""
+    H, W = shape
+    out = np.zeros((H, W), bool)
+    u0, v0, u1, v1 = (int(x) for x in rect)
+    out[max(v0, 0):max(min(v1, H - 1) + 1, 0), max(u0, 0):max(min(u1, W - 1) + 1, 0)] = True
+    return out
+
+
+def generation_mask(mask: np.ndarray, projection_mask: np.ndarray) -> np.ndarray:
+    """The generation mask (H, W) bool: the axis-aligned bounding rectangle of M ∪ the visible projection
+    (both (H, W) bool)."""
+    M = np.asarray(mask, bool)
+    P = np.asarray(projection_mask, bool)
+    if M.shape != P.shape:
+        raise GopiInputError("projection_mask", f"shape {P.shape} does not match the mask's {M.shape}")
+    return rect_mask(bounding_rect(M | P), M.shape)
+
+
+__all__ = ["RenderConfig", "Projection", "splat_zbuffer", "raycast_mesh", "posed_geometry", "render_furniture",
+           "bounding_rect", "rect_mask", "generation_mask"]
