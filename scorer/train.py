@@ -91,28 +91,39 @@ def case_candidates(case_dir, seed: int = 0, features: FeatureConfig = FeatureCo
     return X, P, dist.astype(np.float32), heur.astype(np.float32), cs.n_failed.astype(np.float32), errors
 
 
-def _job(args):
-    d, seed, fc = args
+def _job(payload, shared=None):
+    """The executor's task: one case's candidates (``case_candidates``), or its GopiInputError."""
+    from gopi_geo.executor import local_dir
+
+    d, seed, fc = payload
     try:
-        return str(d), case_candidates(d, seed, fc)
+        with local_dir(d) as local:
+            return case_candidates(local, seed, fc)
     except GopiInputError as exc:
-        return str(d), exc
+        return exc
 
 
 def collect(case_dirs, seed: int = 0, features: FeatureConfig = FeatureConfig(), workers: int = 1,
-            progress: bool = True) -> CandidateData:
-    """Run the placer's candidate stage on every case folder and stack the results."""
-    from tqdm import tqdm
+            progress: bool = True, executor=None) -> CandidateData:
+    """Run the placer's candidate stage on every case folder and stack the results (in the order of
+    ``case_dirs``, whatever the schedule). Each case is a task of the batch executor (``executor``:
+    an ExecutorConfig; default: ``workers`` local processes); a case with bad input, or whose task
+    fails, is left out (the latter with a warning naming it)."""
+    import warnings
+    from dataclasses import replace
 
-    jobs = [(d, seed, features) for d in case_dirs]
-    if workers > 1:
-        import multiprocessing as mp
+    from gopi_geo.config import ExecutorConfig
+    from gopi_geo.executor import Task, execute, pack_dir
 
-        with mp.get_context("spawn").Pool(workers) as pool:
-            it = pool.imap(_job, jobs, chunksize=4)
-            results = list(tqdm(it, total=len(jobs), desc="candidates", disable=not progress))
-    else:
-        results = [_job(j) for j in tqdm(jobs, desc="candidates", disable=not progress)]
+    ecfg = executor if executor is not None else replace(ExecutorConfig(), workers=workers, memory_mb=None)
+    ship = ecfg.backend == "ray" and ecfg.ship_inputs
+    tasks = [Task(f"{i}:{d}", (pack_dir(d) if ship else d, seed, features)) for i, d in enumerate(case_dirs)]
+    got = {o.key: o for o in execute(_job, tasks, ecfg, progress=progress, desc="candidates", unit="case")}
+    failed = {k: o.error for k, o in got.items() if not o.ok}
+    if failed:
+        warnings.warn(f"{len(failed)} cases left out of the candidates, their tasks failed: "
+                      + "; ".join(f"{k}: {e}" for k, e in list(failed.items())[:5]), stacklevel=2)
+    results = [(t.key.split(":", 1)[1], got[t.key].value) for t in tasks if t.key in got and got[t.key].ok]
     Xs, Ps, G, Ds, Hs, Fs, Es, cases = [], [], [], [], [], [], [], []
     for key, r in results:
         if isinstance(r, Exception):
