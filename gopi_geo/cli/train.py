@@ -271,3 +271,29 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
               "blends": table}
     Path(str(out.with_suffix("")) + "_report.json").write_text(json.dumps(report, indent=2))
     click.echo(f"wrote {out}")
+
+
+@train.command("gopi")
+@click.option("--variant", default="dual", show_default=True,
+              type=click.Choice(["dual", "single", "vanilla", "regression", "nofruloss", "nofrupts"]),
+              help="the learned-only GOPI variant (docs/gopi.md)")
+@_data_option
+@click.option("--out", default=None, type=click.Path(path_type=Path, file_okay=False),
+              help="checkpoints, weights.pt, curves [default: runs/gopi/VARIANT]")
+@click.option("--cache-dir", default=Path("runs/gopi"), show_default=True, type=click.Path(path_type=Path, file_okay=False),
+              help="where the per-case input caches go (shared by the variants)")
+@click.option("--epochs", default=None, type=click.IntRange(1), help="[default: the variant's, 40]")
+@click.option("--n-train", default=0, show_default=True, type=click.IntRange(0), help="train cases to use (0 = all)")
+@_n_val_option
+@click.option("--max-minutes", default=None, type=click.FloatRange(0.1), help="stop (with a checkpoint) after this long")
+@_seed_option
+def train_gopi_cmd(variant, data, out, cache_dir, epochs, n_train, n_val, max_minutes, seed):
+    """Train a learned-only GOPI variant on DATA's train split (val: its val split); resumable: the same
+    command continues from OUT/last.pt. Use the result with `gopi-geo place --method gopi --weights OUT/weights.pt`."""
+    _refuse_sealed(data)
+    from ..scorer.gopi.train import run_training
+
+    out = out or Path("runs/gopi") / variant
+    rep = run_training(variant, data, out, cache_dir=cache_dir, epochs=epochs, n_train=n_train, n_val=n_val, seed=seed,
+                       max_minutes=max_minutes, log=click.echo)
+    click.echo(f"epoch {rep['epoch']}, best val loss {rep['best_val']:.4f}: {rep['weights']} (checkpoint {rep['checkpoint']})")
