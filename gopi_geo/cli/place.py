@@ -126,9 +126,9 @@ def _compute(job, shared=None) -> tuple[dict, list]:
     from ..io import load_case
     from ..methods import run_method
 
-    t0 = time.perf_counter()
     out_path = Path(out_path)
-    with local_dir(case_dir) as local:
+    with local_dir(case_dir) as local:  # a shipped case is unpacked before the clock starts
+        t0 = time.perf_counter()
         try:
             case = load_case(local)
         except GopiInputError as exc:

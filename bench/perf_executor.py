@@ -1,0 +1,140 @@
+"""Throughput of the batch executor: `gopi-geo place --method geo` on the same cases with the local
+and the Ray backend, 1 and 2 workers, in one run (docs/scaling.md).
+
+Each configuration places the cases through ``gopi_geo.cli.place.run_batch`` (what the CLI runs,
+its writer included): after Ray's start-up (``start_s``) and a warm-up batch of ``2 x workers`` cases
+(worker start, imports: ``warmup_s``), a batch of the first N1 cases and one of all N (each with its
+own worker processes for the local backend; Ray keeps its workers). The steady time per case is
+``(wall_N - wall_N1) / (N - N1)`` (start-up cancels out); against the time a case spends in its
+worker (``task_s``: case load + placement, from placement.json), the per-case overhead of the
+executor is ``workers x steady time per case - task_s`` (scheduling, shipping the case and the
+result, unpacking, the driver's atomic write, idle slots). Ray's overhead is also given as a share of the mean `geo`
+placement of the local 1-worker run. Single-threaded BLAS everywhere (one CPU per worker).
+
+    python bench/perf_executor.py --data data/hard_val --split val --n 40
+"""
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+    os.environ[_v] = "1"
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import shutil  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+CONFIGS = {  # name: (backend, workers, chunk size, ship inputs)
+    "local-1": ("local", 1, 1, True), "local-2": ("local", 2, 1, True),
+    "ray-1": ("ray", 1, 4, True), "ray-2-chunk1": ("ray", 2, 1, True), "ray-2": ("ray", 2, 4, True),
+    "ray-2-sharedfs": ("ray", 2, 4, False),
+}
+
+
+def _batch(cases, cfg, d: Path, method: str) -> tuple[float, list]:
+    from gopi_geo.cli import place as P
+
+    jobs = [(c, method, None, 0, None, "auto", d / f"{Path(c).name}.json", False, False) for c in cases]
+    records = {}
+    t0 = time.perf_counter()
+    P.run_batch(jobs, cfg, on_result=records.__setitem__, progress=False)
+    return time.perf_counter() - t0, [records[i] for i in sorted(records)]
+
+
+def run_config(name, cases, out: Path, method: str, n1: int) -> dict:
+    """One configuration: its start-up (Ray's) and a warm-up batch, then batches of ``n1`` and of all
+    the cases; the steady time per case is their difference over the extra cases."""
+    from gopi_geo.config import RESOURCE_BUDGET, ExecutorConfig
+    from gopi_geo.executor import ray_backend
+
+    backend, workers, chunk, ship = CONFIGS[name]
+    cfg = replace(ExecutorConfig(), backend=backend, workers=workers, chunk_size=chunk, ship_inputs=ship,
+                  memory_mb=RESOURCE_BUDGET.max_rss_mb, timeout_s=60.0)
+    t0 = time.perf_counter()
+    ray = ray_backend.import_ray() if backend == "ray" else None
+    started = ray is not None and ray_backend.start(cfg, ray)
+    try:
+        start_s = time.perf_counter() - t0
+        warm_s, _ = _batch(cases[: 2 * workers], cfg, out / f"{name}.warm", method)
+        t1, _ = _batch(cases[:n1], cfg, out / f"{name}.n1", method)
+        t2, recs = _batch(cases, cfg, out / name, method)
+    finally:
+        if started:
+            ray.shutdown()
+    ok = [r for r in recs if r["status"] in ("placed", "infeasible")]
+    timing = [json.loads(Path(r["out"]).read_text())["timing_s"] for r in ok]
+    per_case = (t2 - t1) / (len(cases) - n1)
+    task_s = float(np.mean([t["with_load"] for t in timing]))
+    return {"config": name, "backend": backend, "workers": workers, "chunk_size": chunk, "ship_inputs": ship,
+            "n": len(cases), "n1": n1, "ok": len(ok), "start_s": start_s, "warmup_s": warm_s, "wall_n1_s": t1, "wall_s": t2,
+            "cases_per_s_wall": len(cases) / t2, "cases_per_s_steady": 1.0 / per_case, "task_s_mean": task_s,
+            "placement_s_mean": float(np.mean([t["total"] for t in timing])),
+            "overhead_s_per_case": workers * per_case - task_s}
+
+
+def identical(out: Path, a: str, b: str) -> bool:
+    """The placement files of two configurations are the same, timing aside."""
+    def load(d):
+        res = {}
+        for p in sorted((out / d).glob("*.json")):
+            if p.name != "summary.json":
+                j = json.loads(p.read_text())
+                j.pop("timing_s", None)
+                res[p.name] = j
+        return res
+
+    return load(a) == load(b)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", default="data/hard_val")
+    ap.add_argument("--split", default="val")
+    ap.add_argument("--n", type=int, default=48)
+    ap.add_argument("--n1", type=int, default=16, help="the smaller batch (at least 2 x workers x chunk)")
+    ap.add_argument("--method", default="geo")
+    ap.add_argument("--configs", default=",".join(CONFIGS), help=f"comma-separated, of {', '.join(CONFIGS)}")
+    ap.add_argument("--json", default="runs/issue20/perf_executor.json", help="where the figures go")
+    args = ap.parse_args(argv)
+
+    from gopi_geo.io.cases import list_cases
+
+    cases = [str(c) for c in list_cases(args.data, args.split)[: args.n]]
+    out = Path(tempfile.mkdtemp(prefix="perf_executor_"))
+    rows = []
+    try:
+        for name in args.configs.split(","):
+            rows.append(run_config(name, cases, out, args.method, args.n1))
+            print(json.dumps(rows[-1]), flush=True)
+        base = next((r for r in rows if r["config"] == "local-1"), None)
+        for r in rows:
+            r["same_placements_as_local-1"] = bool(base) and identical(out, "local-1", r["config"])
+            if base:
+                r["overhead_share_of_geo"] = (r["overhead_s_per_case"] - base["overhead_s_per_case"]) / base["placement_s_mean"]
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    load = os.getloadavg()
+    print(f"\n{len(cases)} cases of {args.data}/{args.split}, method {args.method}, {os.cpu_count()} CPUs, "
+          f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}\n")
+    print("| config | workers | chunk | start-up + warm-up (s) | wall N (s) | cases/s (wall N) | cases/s (steady) | task (s) "
+          "| overhead / case (ms) | over local-1, share of a geo placement | same placements |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        share = r.get("overhead_share_of_geo")
+        print(f"| {r['config']} | {r['workers']} | {r['chunk_size']} | {r['start_s'] + r['warmup_s']:.1f} | "
+              f"{r['wall_s']:.1f} | {r['cases_per_s_wall']:.2f} | "
+              f"{r['cases_per_s_steady']:.2f} | {r['task_s_mean']:.3f} | {1000 * r['overhead_s_per_case']:.0f} | "
+              f"{'-' if share is None else f'{100 * share:.1f} %'} | {r['same_placements_as_local-1']} |")
+    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.json).write_text(json.dumps({"data": args.data, "split": args.split, "n": len(cases), "method": args.method,
+                                           "cpus": os.cpu_count(), "load_average": load, "rows": rows}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
