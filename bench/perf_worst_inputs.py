@@ -171,6 +171,18 @@ def _wide_fov(case: Path) -> None:
     _noise_in_range(case)
 
 
+def _floor_cut(case: Path) -> None:
+    """The floor out of view: every pixel up to 0.3 m above the lowest 2 % of the scene made invalid."""
+    cam = _cam(case)
+    K, T = np.array(cam["K"]), np.array(cam["T_world_from_camera"])
+    d = _depth_mm(case).astype(np.float64) / 1000.0
+    v, u = np.mgrid[0:d.shape[0], 0:d.shape[1]]
+    ray = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(d)], -1)
+    z = (ray * d[..., None]) @ T[2, :3] + T[2, 3]
+    cut = z < np.percentile(z[d > 0], 2) + 0.3
+    _write_png16(np.where(cut, 0, _depth_mm(case)), case / "scene" / "depth.png")
+
+
 INPUTS = {
     "example (valid)": lambda case: None,
     "example 1920x1080 (valid)": _resize_1080,
@@ -192,6 +204,7 @@ INPUTS = {
     "one valid depth pixel": _one_valid_pixel,
     "camera rolled 90 deg": _roll(90.0),
     "camera upside down": _roll(180.0),
+    "floor not in view": _floor_cut,
     "100 m chair": lambda case: _furniture_points(case, 100.0 / 0.9),
     "1 mm chair": lambda case: _furniture_points(case, 0.001 / 0.9),
     "single-point furniture": lambda case: _furniture_points(case, 1.0, 1),
