@@ -254,11 +254,18 @@ def _summary(records: list[dict]) -> dict:
 @click.option("--resume/--no-resume", default=False, help="skip cases whose outputs are complete (same method)")
 @click.option("--timeout", default=DEFAULT_TIMEOUT_S, show_default=True, type=click.FloatRange(0),
               help="seconds per case before it is stopped and recorded as crashed (0: no limit)")
+@click.option("--refine/--no-refine", default=False,
+              help="polish the result with the learned GOPI refiner (METHOD+refine, e.g. geo+scorer+refine; "
+                   "--weights are then the refiner's)")
 @executor_options
-def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb, resume, timeout, **executor):
+def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb, resume, timeout, refine, **executor):
     """Place the furniture of each case folder CASES; writes placement.json files.
 
     Exit status: 0 every case placed (feasible or not), 1 some failed, 2 none placed, 130 interrupted."""
+    if refine:
+        from ..api import refined_method
+
+        method = refined_method(method)
     ecfg = executor_config(workers=workers, timeout_s=timeout, memory_mb=RESOURCE_BUDGET.max_rss_mb, **executor)
     if out is not None and (len(cases) != 1 or out_dir is not None):
         raise GopiInputError("--out", "is for a single case; use --out-dir for several")

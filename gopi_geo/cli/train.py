@@ -282,7 +282,7 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
               help="checkpoints, weights.pt, curves [default: runs/gopi/VARIANT]")
 @click.option("--cache-dir", default=Path("runs/gopi"), show_default=True, type=click.Path(path_type=Path, file_okay=False),
               help="where the per-case input caches go (shared by the variants)")
-@click.option("--epochs", default=None, type=click.IntRange(1), help="[default: the variant's, 40]")
+@click.option("--epochs", default=None, type=click.IntRange(1), help="[default: the variant's, 30]")
 @click.option("--n-train", default=0, show_default=True, type=click.IntRange(0), help="train cases to use (0 = all)")
 @_n_val_option
 @click.option("--max-minutes", default=None, type=click.FloatRange(0.1), help="stop (with a checkpoint) after this long")
