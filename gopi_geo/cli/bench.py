@@ -117,3 +117,57 @@ def merge_cmd(reports, out, no_plots, methods):
     keep = tuple(m.strip() for m in methods.split(",") if m.strip()) or None
     res = merge(reports, out, plots=not no_plots, methods=keep)
     click.echo(f"merged {', '.join(res['methods'])} -> {Path(out) / 'table.md'}")
+
+
+@bench.command("truth")
+@click.option("--data", type=click.Path(path_type=Path, exists=True, file_okay=False), required=True,
+              help="Benchmark folder made by `gopi-geo bench make` (its manifest gives the seed and settings).")
+@click.option("--split", default="val", show_default=True, help="Split whose cases get their image truth.")
+@click.option("--limit", default=None, type=click.IntRange(1), help="Only the first N cases of the split.")
+def truth_cmd(data, split, limit):
+    """Write the benchmark-only image truth (reference_rgb.png, reference_object_mask.png) of a dataset
+    made before the generator wrote it, by regenerating its scenes (the image metrics need it)."""
+    from ..bench.generator.truth import write_dataset_truth
+
+    n = write_dataset_truth(data, split, limit)
+    click.echo(f"{data}/{split}: wrote the image truth of {n} cases")
+
+
+@bench.command("scale")
+@click.option("--data", type=click.Path(path_type=Path, exists=True, file_okay=False), required=True,
+              help="Benchmark folder whose cases have the image truth (`gopi-geo bench truth`).")
+@click.option("--split", default="val", show_default=True, help="Split to run.")
+@click.option("--methods", default="gt,geo+scorer", show_default=True,
+              help="Comma-separated registered method names ('gt' = the reference pose).")
+@click.option("--scales", default="0.7,1.0,1.3,1.6", show_default=True, help="Comma-separated furniture scale factors.")
+@click.option("--generate", "generator", default="composite", show_default=True,
+              help="Generator name (composite, diffusion, or one registered with gopi_geo.generate.register_generator).")
+@click.option("--diffusion-model", type=click.Path(path_type=Path, file_okay=False), envvar="GOPI_GEO_DIFFUSION_MODEL",
+              help="diffusers inpainting pipeline folder for --generate diffusion (env GOPI_GEO_DIFFUSION_MODEL).")
+@click.option("--out", type=click.Path(path_type=Path), required=True, help="Report folder, e.g. reports/NAME/.")
+@click.option("--workers", default=2, show_default=True, type=click.IntRange(0), help="Worker processes (0 = this one).")
+@click.option("--seed", default=0, show_default=True, type=click.IntRange(0))
+@click.option("--weights", type=click.Path(dir_okay=False), envvar="GOPI_GEO_WEIGHTS",
+              help="Trained weights for the learned methods (env GOPI_GEO_WEIGHTS; default: the shipped ones).")
+@click.option("--limit", default=None, type=click.IntRange(1), help="Only the first N cases of the split.")
+@click.option("--no-plots", is_flag=True, help="Skip scale.png.")
+def scale_cmd(data, split, methods, scales, generator, diffusion_model, out, workers, seed, weights, limit, no_plots):
+    """The image-stage metrics and the scale experiment: place every case with each method at each
+    furniture scale, generate the picture, and measure Proj-Gen IoU, projection-vs-truth IoU and PSNR /
+    SSIM inside M; writes results.json, table.md, scale.md and scale.png."""
+    from ..bench.scale import ScaleConfig, scale_experiment
+    from ..errors import GopiInputError
+
+    names = [m.strip() for m in methods.split(",") if m.strip()]
+    try:
+        sc = tuple(float(x) for x in scales.split(",") if x.strip())
+    except ValueError:
+        raise GopiInputError("--scales", f"expected comma-separated numbers, got {scales!r}") from None
+    if not sc or any(not (s > 0) for s in sc):
+        raise GopiInputError("--scales", f"expected positive numbers, got {scales!r}")
+    cfg = ScaleConfig(scales=sc, generator=generator, workers=workers, seed=seed, weights=weights, limit=limit,
+                      diffusion_model=None if diffusion_model is None else str(diffusion_model))
+    scale_experiment(data, split, names, out, cfg, plots=not no_plots)
+    click.echo((Path(out) / "table.md").read_text())
+    click.echo((Path(out) / "scale.md").read_text())
+    click.echo(f"wrote {Path(out) / 'results.json'}, table.md, scale.md" + ("" if no_plots else ", scale.png"))

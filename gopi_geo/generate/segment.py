@@ -17,7 +17,9 @@ from ..errors import GopiInputError
 class SegmentConfig:
     """``difference_segmenter``."""
 
-    color_threshold: float = 40.0  # RGB distance (0-255 per channel) above which a pixel is furniture
+    color_threshold: float = 10.0  # RGB distance (0-255 per channel) above which a pixel is furniture (chosen on val)
+    shadow_chroma: float = 0.01  # a darker pixel whose chromaticity (r, g, b) / (r + g + b) is within this of the
+    shadow_ratio: tuple = (0.3, 0.97)  # background's, at this brightness ratio, is a shadow, not furniture
     depth_threshold: float = 0.05  # m, depth difference above which a pixel is furniture (when depths are given)
     min_area: int = 20  # px, smaller connected pieces are dropped (noise)
     close_px: int = 1  # px, closing of the mask (a furniture colour equal to the floor's in a few pixels)
@@ -28,13 +30,19 @@ def difference_segmenter(image: np.ndarray, background: np.ndarray, region: np.n
     """(H, W) bool furniture mask: pixels of ``region`` (H, W) bool where ``image`` (H, W, 3) uint8 differs
     from ``background`` (H, W, 3) uint8 by more than ``color_threshold`` (Euclidean RGB), or where the
     optional ``depth`` (H, W) metres is nearer than ``background_depth`` (H, W) by more than
-    ``depth_threshold``; closed by ``close_px``, pieces under ``min_area`` pixels removed."""
+    ``depth_threshold``; a pixel that is only darker than the background at its chromaticity is a shadow
+    (``shadow_chroma``, ``shadow_ratio``); closed by ``close_px``, pieces under ``min_area`` pixels removed."""
     im = np.asarray(image, np.float64)
     bg = np.asarray(background, np.float64)
     R = np.asarray(region, bool)
     if im.shape != bg.shape or im.ndim != 3 or im.shape[:2] != R.shape:
         raise GopiInputError("background", f"shapes differ: image {im.shape}, background {bg.shape}, region {R.shape}")
     m = np.linalg.norm(im - bg, axis=-1) > config.color_threshold
+    if config.shadow_chroma > 0:
+        si, sb = im.sum(-1) + 1e-6, bg.sum(-1) + 1e-6
+        chroma = np.abs(im / si[..., None] - bg / sb[..., None]).max(-1)
+        ratio = si / sb
+        m &= ~((chroma < config.shadow_chroma) & (ratio >= config.shadow_ratio[0]) & (ratio <= config.shadow_ratio[1]))
     if depth is not None and background_depth is not None:
         d, bd = np.asarray(depth, np.float64), np.asarray(background_depth, np.float64)
         m |= (d > 0) & ((bd <= 0) | (d < bd - config.depth_threshold))
