@@ -121,7 +121,7 @@ def _weights_file(weights, shared) -> str | None:
 def _compute(job, shared=None) -> tuple[dict, list]:
     """Worker side: load the case, place it, render its outputs; returns its record and the files
     to write [(path, bytes)], the placement json last. Raises whatever goes wrong."""
-    case_dir, method, k, seed, weights, mask, out_path, viz, glb = job
+    case_dir, method, k, seed, weights, mask, out_path, viz, glb = job[:9]
     from ..config import CandidateConfig, PlacerConfig
     from ..io import load_case
     from ..methods import run_method
@@ -148,6 +148,10 @@ def _compute(job, shared=None) -> tuple[dict, list]:
         from ..export import export_glb
 
         files.append((out_path.with_suffix(".glb"), _rendered(lambda p: export_glb(case.scene, case.furniture, pl.pose, p), ".glb")))
+    if len(job) > 9 and job[9]:  # --generate: (generator, diffusion model folder)
+        from ..generate.outputs import generated_files
+
+        files += generated_files(case.scene, pl, case.furniture, out_path, *job[9], seed=seed)
     files.append((out_path, json.dumps(pl.to_json(), indent=2).encode("utf-8")))
     pl.trace = None
     rec = _record(origin_of(case_dir), PLACED if pl.feasible else INFEASIBLE, out_path, None, pl, time.perf_counter() - t0)
@@ -257,8 +261,14 @@ def _summary(records: list[dict]) -> dict:
 @click.option("--refine/--no-refine", default=False,
               help="polish the result with the learned GOPI refiner (METHOD+refine, e.g. geo+scorer+refine; "
                    "--weights are then the refiner's)")
+@click.option("--generate", "generator", default=None, type=click.Choice(["composite", "diffusion"]),
+              help="also write the picture of the furniture in the scene, its mask and the conditioning bundle "
+                   "(OUT.generated.png, OUT.generated_mask.png, OUT.bundle/; docs/image_stage.md)")
+@click.option("--diffusion-model", type=click.Path(path_type=Path, file_okay=False), envvar="GOPI_GEO_DIFFUSION_MODEL",
+              help="diffusers inpainting pipeline folder for --generate diffusion (env GOPI_GEO_DIFFUSION_MODEL)")
 @executor_options
-def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb, resume, timeout, refine, **executor):
+def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz, glb, resume, timeout, refine, generator,
+              diffusion_model, **executor):
     """Place the furniture of each case folder CASES; writes placement.json files.
 
     Exit status: 0 every case placed (feasible or not), 1 some failed, 2 none placed, 130 interrupted."""
@@ -285,6 +295,12 @@ def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz,
     cases = [next(c for c in cases if Path(os.path.abspath(c)) == u) for u in uniq]
     outs = [out] if out is not None else [out_dir / f"{n}.json" for n in output_names(cases)]
     jobs = [(c, method, k, seed, w, mask, o, viz, glb) for c, o in zip(cases, outs)]
+    if generator:
+        from ..generate.outputs import check_generator
+
+        dm = None if diffusion_model is None else str(diffusion_model)
+        check_generator(generator, dm)  # no model folder: an error now, before any case is placed
+        jobs = [j + ((generator, dm),) for j in jobs]
     records: list = [None] * len(jobs)
     todo = []
     for i, job in enumerate(jobs):

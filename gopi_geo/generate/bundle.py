@@ -38,19 +38,37 @@ class ConditioningBundle:
     reference: np.ndarray
     meta: dict = field(default_factory=dict)
 
+    def encoded(self) -> dict[str, bytes]:
+        """{file name: bytes} of the bundle's files (``FILES``: PNGs and the JSON)."""
+        out = {FILES[k]: png_bytes(a) for k, a in (("masked_scene", self.masked_scene), ("projection", self.projection.rgb),
+                                                   ("projection_mask", self.projection.mask),
+                                                   ("generation_mask", self.generation_mask), ("reference", self.reference))}
+        out[FILES["meta"]] = json.dumps(self.meta, indent=1).encode("utf-8")
+        return out
+
     def save(self, out_dir) -> Path:
-        """Write the bundle's files (``FILES``) into ``out_dir`` (created); returns it."""
-        from ..io.atomic import atomic_write, atomic_write_text
-        from ..io.images import write_mask, write_rgb
+        """Write the bundle's files (``FILES``) into ``out_dir`` (created), each atomically; returns it."""
+        from ..io.atomic import atomic_write
 
         d = Path(out_dir)
         d.mkdir(parents=True, exist_ok=True)
-        for key, arr, fn in (("masked_scene", self.masked_scene, write_rgb), ("projection", self.projection.rgb, write_rgb),
-                             ("projection_mask", self.projection.mask, write_mask),
-                             ("generation_mask", self.generation_mask, write_mask), ("reference", self.reference, write_rgb)):
-            atomic_write(d / FILES[key], lambda p, a=arr, f=fn: f(a, p))
-        atomic_write_text(d / FILES["meta"], json.dumps(self.meta, indent=1))
+        for name, data in self.encoded().items():
+            atomic_write(d / name, lambda p, b=data: Path(p).write_bytes(b))
         return d
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """PNG bytes of an (H, W, 3) uint8 picture or an (H, W) bool mask (255 = True)."""
+    import io
+
+    from PIL import Image
+
+    a = np.asarray(image)
+    if a.dtype == bool:
+        a = a.astype(np.uint8) * 255
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(a, dtype=np.uint8)).save(buf, format="PNG")
+    return buf.getvalue()
 
 
 def _view_crop(view) -> np.ndarray | None:
@@ -128,4 +146,4 @@ def build_bundle(scene: SceneObservation, furniture: FurniturePrior, pose: Pose,
     return ConditioningBundle(masked, pr, G, reference_image(furniture), meta)
 
 
-__all__ = ["FILES", "ConditioningBundle", "reference_image", "build_bundle"]
+__all__ = ["FILES", "ConditioningBundle", "png_bytes", "reference_image", "build_bundle"]
