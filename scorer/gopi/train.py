@@ -136,10 +136,10 @@ def _atomic_save(obj, path: Path) -> None:
 
 
 def train(cfg: GopiConfig, train_cache: InputCache, val_cache: InputCache, out, *, acc_every: int = 3,
-          n_acc: int = 60, progress: bool = True, max_seconds: float | None = None, log=print) -> dict:
+          n_acc: int = 60, progress: bool = True, max_seconds: float | None = None, log=print, plot: bool = True) -> dict:
     """Train (or resume from OUT/last.pt) ``cfg``'s network; see the module docstring for the files.
-    ``max_seconds`` stops (after a checkpoint) when reached; the same call resumes. Returns the
-    history and where things are."""
+    ``max_seconds`` stops (after a checkpoint) when reached; the same call resumes; ``plot`` False
+    skips training_curve.png. Returns the history and where things are."""
     from tqdm import tqdm
 
     out = Path(out)
@@ -220,7 +220,8 @@ def train(cfg: GopiConfig, train_cache: InputCache, val_cache: InputCache, out, 
         save_ckpt()
         last_ckpt = time.perf_counter()
         (out / "history.json").write_text(json.dumps(history, indent=1))
-        plot_history(history, out / "training_curve.png")
+        if plot:
+            plot_history(history, out / "training_curve.png")
         log(f"epoch {epoch}: train {rec['train']['total']:.4f} val {rec['val']['total']:.4f}"
             + (f" acc {rec['acc']}" if rec.get("acc") else ""))
     return {"history": history, "epoch": epoch, "best_val": best, "checkpoint": str(ckpt), "weights": str(out / "weights.pt")}

@@ -12,7 +12,7 @@ import torch
 from gopi_geo.scorer.gopi.inputs import InputCache
 from gopi_geo.scorer.gopi.model import GopiNet
 from gopi_geo.scorer.gopi.states import inverse, pose_matrix, training_batch
-from gopi_geo.scorer.gopi.train import step_loss, train
+from gopi_geo.scorer.gopi.train import plot_history, step_loss, train
 
 
 def test_perturbed_state_is_the_reference_environment_moved_by_the_target_update(tiny_cache, tiny_cfg):
@@ -64,15 +64,19 @@ def _weights(path):
 
 
 def test_an_interrupted_run_resumes_to_the_weights_of_an_uninterrupted_one(tiny_cache, tiny_cfg, tmp_path):
-    val = InputCache({k: v[:2] for k, v in tiny_cache.arrays.items()}, tiny_cache.cases[:2], tiny_cache.config)
+    two = InputCache({k: v[:2] for k, v in tiny_cache.arrays.items()}, tiny_cache.cases[:2], tiny_cache.config)
+    val = InputCache({k: v[2:3] for k, v in tiny_cache.arrays.items()}, tiny_cache.cases[2:3], tiny_cache.config)
     cfg = replace(tiny_cfg, train=replace(tiny_cfg.train, batch=1, accum=1, epochs=2))
-    full = train(cfg, tiny_cache, val, tmp_path / "a", acc_every=0, progress=False, log=lambda m: None)
+    full = train(cfg, two, val, tmp_path / "a", acc_every=0, progress=False, log=lambda m: None, plot=False)
     assert full["epoch"] == 2 and len(full["history"]) == 2
-    part = train(cfg, tiny_cache, val, tmp_path / "b", acc_every=0, progress=False, max_seconds=0.0, log=lambda m: None)
+    part = train(cfg, two, val, tmp_path / "b", acc_every=0, progress=False, max_seconds=0.0, log=lambda m: None,
+                 plot=False)
     assert part["epoch"] == 0  # stopped after its first update, with a checkpoint
     msgs = []
-    rest = train(cfg, tiny_cache, val, tmp_path / "b", acc_every=0, progress=False, log=msgs.append)
+    rest = train(cfg, two, val, tmp_path / "b", acc_every=0, progress=False, log=msgs.append, plot=False)
     assert rest["epoch"] == 2 and any("resumed" in m for m in msgs)
     a, b = _weights(tmp_path / "a" / "last.pt"), _weights(tmp_path / "b" / "last.pt")
     assert all(torch.equal(a[k], b[k]) for k in a)
-    assert (tmp_path / "b" / "training_curve.png").is_file() and (tmp_path / "b" / "weights.pt").is_file()
+    assert (tmp_path / "b" / "weights.pt").is_file() and len(rest["history"]) == 2
+    plot_history(rest["history"], tmp_path / "curve.png")
+    assert (tmp_path / "curve.png").stat().st_size > 1000
