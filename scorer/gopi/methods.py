@@ -28,7 +28,8 @@ from .states import matrix_pose
 from .weights import network_for
 
 
-def _check_k(k) -> None:
+def check_k(k) -> None:
+    """A GopiInputError unless ``k`` is None or an integer >= 1."""
     if k is not None and (isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1):
         raise GopiInputError("k", f"must be an integer >= 1, got {k!r}")
 
@@ -56,7 +57,7 @@ def run_gopi(method: str, scene: SceneObservation, furniture: FurniturePrior, se
 def _method(name: str):
     def fn(scene: SceneObservation, furniture: FurniturePrior, *, seed: int = 0, k: int | None = None, config=None,
            weights=None) -> Placement:
-        _check_k(k)
+        check_k(k)
         return run_gopi(name, scene, furniture, seed, weights)
     fn.__name__ = name.replace("-", "_")
     fn.__doc__ = (f"Learned-only GOPI method '{name}' (trained variant '{METHODS[name][0]}'; docs/gopi.md): one pose, "

@@ -24,6 +24,7 @@ from gopi_geo.validate import check_inputs, finish_placement
 from .config import variant_config
 from .infer import refine
 from .inputs import case_arrays
+from .methods import check_k
 from .states import matrix_pose, pose_matrix
 from .weights import network_for
 
@@ -79,18 +80,16 @@ def polish(cs, keep: list, arrays: dict, net, cfg: PolishConfig = PolishConfig()
 
 
 def geo_scorer_refine(scene: SceneObservation, furniture: FurniturePrior, *, seed: int = 0, k: int | None = None,
-                      config: PlacerConfig | None = None, weights=None, polish_config: PolishConfig = PolishConfig()) -> Placement:
+                      config: PlacerConfig | None = None, weights=None,
+                      polish_config: PolishConfig = PolishConfig()) -> Placement:
     """"geo+scorer" polished by the GOPI-Dual refiner (module docstring); ``weights`` the refiner's."""
     from ..methods import _placer
 
     net = network_for("dual", weights)  # first: a missing refiner is an error before any work
     placer = _placer("geo+scorer", None, config)
     cfg = placer.config
-    k = cfg.ranking.k if k is None else k
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-        from gopi_geo.errors import GopiInputError
-
-        raise GopiInputError("k", f"must be an integer >= 1, got {k!r}")
+    check_k(k)
+    k = cfg.ranking.k if k is None else int(k)
     warns = check_inputs(scene, furniture)
     tm: dict = {}
     t0 = time.perf_counter()

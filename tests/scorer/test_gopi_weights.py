@@ -3,7 +3,6 @@ polish.py): save / load round trip, clear errors for missing or foreign files an
 without shipped weights, the methods on the shared box-room scene with tiny weights."""
 from __future__ import annotations
 
-from dataclasses import replace
 
 import numpy as np
 import pytest
