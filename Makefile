@@ -26,8 +26,8 @@ $(STAMP): pyproject.toml
 	@touch $(STAMP)
 
 demo: setup
-	$(VENV)/bin/gopi-geo place gopi_geo/data/example_case --method $(DEMO_METHOD) --out $(DEMO_OUT)/placement.json --viz --glb
-	@echo "wrote $(DEMO_OUT)/placement.json, placement.png (picture) and placement.glb (3D)"
+	$(VENV)/bin/gopi-geo place gopi_geo/data/example_case --method $(DEMO_METHOD) --out $(DEMO_OUT)/placement.json --viz --glb --generate composite
+	@echo "wrote $(DEMO_OUT)/placement.json, placement.png (picture), placement.glb (3D), placement.generated.png (the composite: the chair in the photo) and placement.bundle/"
 
 test: setup
 	$(PY) -m pytest tests

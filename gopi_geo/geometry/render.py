@@ -1,6 +1,6 @@
 """Geometry-aligned projection of the posed furniture with the scene camera (the image stage's input).
 
-The furniture is drawn with the scene camera, its mesh when it has one (ray cast), else its coloured
+The furniture is drawn with the scene camera, its mesh when it has one (rasterized), else its coloured
 points as square splats whose side follows the depth (a point of the prior's 1 cm grid covers
 ``splat_scale * f * spacing / z`` pixels), z-buffered among themselves and then against the observed
 scene depth: a furniture pixel is hidden where the observed scene is nearer by more than
@@ -130,47 +130,66 @@ def _splat_crop(camera: Camera, points: np.ndarray, spacing: float, config: Rend
     return (U0, V0, U1, V1), index, depth
 
 
-def raycast_mesh(camera: Camera, vertices: np.ndarray, faces: np.ndarray):
-    """Ray cast a world-frame triangle mesh (vertices (V, 3) metres, faces (F, 3) int) with the camera.
-    Returns (face (H, W) int64, -1 = miss; depth (H, W) float32 metres along camera z, 0 = miss; points
-    (H, W, 3) float64 world hit points, 0 at misses). Rays are cast only in the bounding rectangle of
-    the projected vertices."""
-    import open3d as o3d
-
+def rasterize_mesh(camera: Camera, vertices: np.ndarray, faces: np.ndarray, max_candidates: int = 4_000_000):
+    """Z-buffered rasterization of a world-frame triangle mesh (vertices (V, 3) metres, faces (F, 3) int)
+    with the camera, at pixel centres (a centre on an edge is inside), depth interpolated perspective-
+    correctly. Returns (face (H, W) int64, -1 = none; depth (H, W) float32 metres along camera z, 0 =
+    none), or None when a triangle reaches behind the camera (z < 1 mm; the caller draws the points
+    instead)."""
     V = np.asarray(vertices, np.float64)
     F = np.asarray(faces, np.int64)
     H, W = camera.height, camera.width
-    face = np.full((H, W), -1, np.int64)
-    depth = np.zeros((H, W), np.float32)
-    pts = np.zeros((H, W, 3))
-    uv, z = camera.project(V)
-    if not np.any(z > 1e-3) or len(F) == 0:
-        return face, depth, pts
-    if np.all(z > 1e-3):
-        lo, hi = np.floor(uv.min(0)) - 1, np.ceil(uv.max(0)) + 1
-        u0, v0 = int(max(lo[0], 0)), int(max(lo[1], 0))
-        u1, v1 = int(min(hi[0], W - 1)), int(min(hi[1], H - 1))
-    else:  # the mesh crosses the camera plane: the whole image
-        u0, v0, u1, v1 = 0, 0, W - 1, H - 1
-    if u1 < u0 or v1 < v0:
-        return face, depth, pts
-    uu, vv = np.meshgrid(np.arange(u0, u1 + 1, dtype=np.float64), np.arange(v0, v1 + 1, dtype=np.float64))
-    dirs = camera.rays(np.stack([uu.ravel(), vv.ravel()], -1))
-    rays = np.empty((len(dirs), 6), np.float32)
-    rays[:, :3] = camera.center
-    rays[:, 3:] = dirs
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(V.astype(np.float32)), o3d.core.Tensor(F.astype(np.uint32)))
-    ans = scene.cast_rays(o3d.core.Tensor(rays), nthreads=1)
-    t = ans["t_hit"].numpy()
-    prim = ans["primitive_ids"].numpy().view(np.int32).astype(np.int64)
-    hit = np.isfinite(t) & (prim >= 0)
-    win = (slice(v0, v1 + 1), slice(u0, u1 + 1))
-    shape = (v1 - v0 + 1, u1 - u0 + 1)
-    face[win] = np.where(hit, prim, -1).reshape(shape)
-    depth[win] = np.where(hit, t, 0.0).astype(np.float32).reshape(shape)
-    pts[win] = np.where(hit[:, None], camera.center + np.where(hit, t, 0.0)[:, None] * dirs, 0.0).reshape(shape + (3,))
-    return face, depth, pts
+    if len(F) >= 2 ** _IDX_BITS:
+        raise GopiInputError("faces", f"at most {2 ** _IDX_BITS - 1} faces, got {len(F)}")
+    Vc = camera.world_to_camera(V)
+    if len(F) and np.any(Vc[F.ravel(), 2] < 1e-3):
+        return None
+    best = np.full(H * W, _BIG, np.int64)
+    if len(F):
+        z = Vc[:, 2]
+        u = camera.fx * Vc[:, 0] / z + camera.cx
+        v = camera.fy * Vc[:, 1] / z + camera.cy
+        tu, tv, tz = u[F], v[F], z[F]  # (F, 3)
+        u0 = np.clip(np.ceil(tu.min(1)), 0, W).astype(np.int64)
+        u1 = np.clip(np.floor(tu.max(1)), -1, W - 1).astype(np.int64)
+        v0 = np.clip(np.ceil(tv.min(1)), 0, H).astype(np.int64)
+        v1 = np.clip(np.floor(tv.max(1)), -1, H - 1).astype(np.int64)
+        bw, bh = np.maximum(u1 - u0 + 1, 0), np.maximum(v1 - v0 + 1, 0)
+        area = (tu[:, 1] - tu[:, 0]) * (tv[:, 2] - tv[:, 0]) - (tu[:, 2] - tu[:, 0]) * (tv[:, 1] - tv[:, 0])
+        live = np.flatnonzero((bw * bh > 0) & (np.abs(area) > 1e-12))
+        n = bw[live] * bh[live]
+        for chunk in np.array_split(live, max(1, int(np.ceil(n.sum() / max_candidates)))):
+            _raster_chunk(chunk, tu, tv, tz, u0, v0, bw, bh, area, W, best)
+    hit = best != _BIG
+    face = np.where(hit, best & (2 ** _IDX_BITS - 1), -1).reshape(H, W)
+    depth = np.where(hit, (best >> _IDX_BITS) * _Z_STEP, 0.0).astype(np.float32).reshape(H, W)
+    return face, depth
+
+
+def _raster_chunk(tri, tu, tv, tz, u0, v0, bw, bh, area, W, best) -> None:
+    """Rasterize triangles ``tri`` into the flat z-buffer ``best`` (keys: quantized z and face index)."""
+    n = bw[tri] * bh[tri]
+    if n.sum() == 0:
+        return
+    t = np.repeat(tri, n)
+    start = np.cumsum(n) - n
+    off = np.arange(int(n.sum())) - np.repeat(start, n)
+    px = u0[t] + off % bw[t]
+    py = v0[t] + off // bw[t]
+    x, y = px.astype(np.float64), py.astype(np.float64)
+    a = area[t]
+    # barycentric weights from the edge functions, normalised by the signed area
+    l0 = ((tu[t, 1] - x) * (tv[t, 2] - y) - (tu[t, 2] - x) * (tv[t, 1] - y)) / a
+    l1 = ((tu[t, 2] - x) * (tv[t, 0] - y) - (tu[t, 0] - x) * (tv[t, 2] - y)) / a
+    l2 = 1.0 - l0 - l1
+    eps = -1e-9
+    inside = (l0 >= eps) & (l1 >= eps) & (l2 >= eps)
+    if not inside.any():
+        return
+    t, px, py = t[inside], px[inside], py[inside]
+    iz = l0[inside] / tz[t, 0] + l1[inside] / tz[t, 1] + l2[inside] / tz[t, 2]
+    zq = np.minimum(np.rint(1.0 / iz / _Z_STEP), 2 ** (62 - _IDX_BITS) - 1).astype(np.int64)
+    np.minimum.at(best, py * W + px, (zq << _IDX_BITS) | t)
 
 
 def _close_holes(index: np.ndarray, close_px: int) -> np.ndarray:
@@ -207,7 +226,8 @@ def render_furniture(camera: Camera, furniture: FurniturePrior, pose: Pose, scen
     """Draw ``furniture`` at ``pose`` (scaled by ``scale``) with the scene ``camera``, hidden by the
     observed ``scene_depth`` (H, W) metres (0 = unknown) outside ``scene_mask`` (H, W) bool (M: unknown).
     Without scene depth nothing is hidden. The mesh is drawn when there is one (coloured by the nearest
-    furniture point), else the points as splats. Returns a ``Projection``."""
+    furniture point), else (or when the mesh reaches behind the camera) the points as splats. Returns a
+    ``Projection``."""
     if not isinstance(camera, Camera):
         raise GopiInputError("camera", f"expected a Camera, got {type(camera).__name__}")
     if not isinstance(pose, Pose):
@@ -215,15 +235,19 @@ def render_furniture(camera: Camera, furniture: FurniturePrior, pose: Pose, scen
     D, M = _check_scene_arrays(camera, scene_depth, scene_mask)
     pts, mesh = posed_geometry(furniture, pose, scale)
     H, W = camera.height, camera.width
-    if mesh is not None and config.use_mesh:
+    raster = rasterize_mesh(camera, *mesh) if mesh is not None and config.use_mesh else None
+    if raster is not None:
         from scipy.spatial import cKDTree
 
-        face, zimg, hits = raycast_mesh(camera, *mesh)
+        face, zimg = raster
         drawn = face >= 0
         rgb = np.zeros((H, W, 3), np.uint8)
-        if drawn.any():
-            _, nearest = cKDTree(pts).query(hits[drawn], k=1)
-            rgb[drawn] = furniture.colors[nearest]
+        rows, cols = np.nonzero(drawn)
+        if len(rows):  # each drawn pixel takes the colour of the furniture point nearest to its surface point
+            hits = camera.center + zimg[rows, cols, None].astype(np.float64) * camera.rays(
+                np.stack([cols, rows], -1).astype(np.float64))
+            _, nearest = cKDTree(pts).query(hits, k=1)
+            rgb[rows, cols] = furniture.colors[nearest]
     else:
         rect, index, zc = _splat_crop(camera, pts, config.splat_spacing * float(scale), config)
         face = np.full((H, W), -1, np.int64)
@@ -287,5 +311,5 @@ def generation_mask(mask: np.ndarray, projection_mask: np.ndarray) -> np.ndarray
     return rect_mask(bounding_rect(M | P), M.shape)
 
 
-__all__ = ["RenderConfig", "Projection", "splat_zbuffer", "raycast_mesh", "posed_geometry", "render_furniture",
+__all__ = ["RenderConfig", "Projection", "splat_zbuffer", "rasterize_mesh", "posed_geometry", "render_furniture",
            "bounding_rect", "rect_mask", "generation_mask"]
