@@ -70,12 +70,58 @@ def run_config(name, cases, out: Path, method: str, n1: int) -> dict:
     ok = [r for r in recs if r["status"] in ("placed", "infeasible")]
     timing = [json.loads(Path(r["out"]).read_text())["timing_s"] for r in ok]
     per_case = (t2 - t1) / (len(cases) - n1)
-    task_s = float(np.mean([t["with_load"] for t in timing]))
+    # the worker time of the extra cases (N1 .. N), those the steady time is measured on
+    task_s = float(np.mean([json.loads(Path(r["out"]).read_text())["timing_s"]["with_load"] for r in recs[n1:]
+                            if r["status"] in ("placed", "infeasible")]))
     return {"config": name, "backend": backend, "workers": workers, "chunk_size": chunk, "ship_inputs": ship,
             "n": len(cases), "n1": n1, "ok": len(ok), "start_s": start_s, "warmup_s": warm_s, "wall_n1_s": t1, "wall_s": t2,
             "cases_per_s_wall": len(cases) / t2, "cases_per_s_steady": 1.0 / per_case, "task_s_mean": task_s,
             "placement_s_mean": float(np.mean([t["total"] for t in timing])),
             "overhead_s_per_case": workers * per_case - task_s}
+
+
+def sleep_task(payload, shared=None) -> bytes:
+    """A task of known length without CPU work: unpack its (shipped) case, sleep, send back a
+    placement-sized result (the overhead micro-benchmark: CPU contention barely moves it)."""
+    from gopi_geo.executor import local_dir
+
+    case, seconds, result_bytes = payload
+    with local_dir(case) as d:
+        assert (d / "scene").is_dir()
+    time.sleep(seconds)
+    return b"x" * result_bytes
+
+
+def overhead_config(name, cases, out: Path, n1: int, seconds: float) -> dict:
+    """The executor's own cost per task: ``sleep_task`` s of ``seconds`` on the cases (shipped as for
+    `place`), results written atomically by the driver; per-task overhead = workers x steady time
+    per task - ``seconds``."""
+    from gopi_geo.config import ExecutorConfig
+    from gopi_geo.executor import Task, execute, pack_dir, ray_backend
+    from gopi_geo.io.atomic import atomic_write
+
+    backend, workers, chunk, ship = CONFIGS[name]
+    cfg = replace(ExecutorConfig(), backend=backend, workers=workers, chunk_size=chunk, ship_inputs=ship, timeout_s=60.0)
+    size = len(Path(next(iter((out / "local-1").glob("*.json")), Path(__file__))).read_bytes()) if (out / "local-1").is_dir() else 20000
+
+    def batch(cs, tag):
+        t0 = time.perf_counter()
+        tasks = [Task(str(i), (pack_dir(c) if backend == "ray" and ship else c, seconds, size)) for i, c in enumerate(cs)]
+        for o in execute(sleep_task, tasks, cfg, progress=False):
+            atomic_write(out / f"{name}.{tag}" / f"{o.key}.json", lambda p, b=o.value: Path(p).write_bytes(b))
+        return time.perf_counter() - t0
+
+    ray = ray_backend.import_ray() if backend == "ray" else None
+    started = ray is not None and ray_backend.start(cfg, ray)
+    try:
+        batch(cases[: 2 * workers], "warm")
+        t1, t2 = batch(cases[:n1], "n1"), batch(cases, "n")
+    finally:
+        if started:
+            ray.shutdown()
+    per = (t2 - t1) / (len(cases) - n1)
+    return {"config": name, "workers": workers, "chunk_size": chunk, "ship_inputs": ship, "task_s": seconds,
+            "result_bytes": size, "steady_s_per_task": per, "overhead_s_per_task": workers * per - seconds}
 
 
 def identical(out: Path, a: str, b: str) -> bool:
@@ -101,6 +147,7 @@ def main(argv=None):
     ap.add_argument("--method", default="geo")
     ap.add_argument("--configs", default=",".join(CONFIGS), help=f"comma-separated, of {', '.join(CONFIGS)}")
     ap.add_argument("--json", default="runs/issue20/perf_executor.json", help="where the figures go")
+    ap.add_argument("--sleep", type=float, default=0.25, help="task length of the overhead micro-benchmark (s; 0 = skip it)")
     args = ap.parse_args(argv)
 
     from gopi_geo.io.cases import list_cases
@@ -112,6 +159,11 @@ def main(argv=None):
         for name in args.configs.split(","):
             rows.append(run_config(name, cases, out, args.method, args.n1))
             print(json.dumps(rows[-1]), flush=True)
+        over = []
+        if args.sleep:
+            for name in args.configs.split(","):
+                over.append(overhead_config(name, cases, out, args.n1, args.sleep))
+                print(json.dumps(over[-1]), flush=True)
         base = next((r for r in rows if r["config"] == "local-1"), None)
         for r in rows:
             r["same_placements_as_local-1"] = bool(base) and identical(out, "local-1", r["config"])
@@ -131,9 +183,19 @@ def main(argv=None):
               f"{r['wall_s']:.1f} | {r['cases_per_s_wall']:.2f} | "
               f"{r['cases_per_s_steady']:.2f} | {r['task_s_mean']:.3f} | {1000 * r['overhead_s_per_case']:.0f} | "
               f"{'-' if share is None else f'{100 * share:.1f} %'} | {r['same_placements_as_local-1']} |")
+    if over:
+        geo = base["placement_s_mean"] if base else float("nan")
+        print(f"\nThe executor's own cost per task ({args.sleep:g} s tasks that only sleep; the case shipped as for place, a "
+              f"placement-sized result written by the driver); share of a geo placement ({geo:.3f} s, local-1 above):\n")
+        print("| config | workers | chunk | ships the case | steady s / task | overhead / task (ms) | share of a geo placement |")
+        print("|---|---|---|---|---|---|---|")
+        for r in over:
+            print(f"| {r['config']} | {r['workers']} | {r['chunk_size']} | {r['ship_inputs'] and r['config'].startswith('ray')} | "
+                  f"{r['steady_s_per_task']:.3f} | {1000 * r['overhead_s_per_task']:.1f} | {100 * r['overhead_s_per_task'] / geo:.1f} % |")
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps({"data": args.data, "split": args.split, "n": len(cases), "method": args.method,
-                                           "cpus": os.cpu_count(), "load_average": load, "rows": rows}, indent=2))
+                                           "cpus": os.cpu_count(), "load_average": load, "rows": rows, "overhead": over},
+                                          indent=2))
 
 
 if __name__ == "__main__":
