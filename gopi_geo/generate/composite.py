@@ -40,6 +40,7 @@ class CompositeConfig:
     shadow_spread: float = 0.25  # the shadow reaches this share of the footprint's larger side beyond it
     shadow_step: float = 0.02  # m, grid of the shadow's floor samples
     shadow_blur_px: float = 2.0  # px, Gaussian blur of the drawn shadow
+    shadow_fade_px: float = 8.0  # px, the shadow fades to 0 at the generation mask's border over this distance
     fill_iterations: int = 40  # Jacobi steps of the harmonic fill
 
 
@@ -101,7 +102,9 @@ def composite(scene: SceneObservation, placement, furniture: FurniturePrior, *, 
     background = harmonic_fill(scene.rgb, scene.mask, cfg.fill_iterations)
     t2 = time.perf_counter()
     pr = bundle.projection
-    shadow = contact_shadow(scene, furniture, pose, scale, cfg) * bundle.generation_mask  # nothing changes outside it
+    G = bundle.generation_mask  # nothing changes outside it; the shadow fades out over the last shadow_fade_px inside
+    fade = np.clip(ndimage.distance_transform_edt(G) / max(cfg.shadow_fade_px, 1e-6), 0.0, 1.0)
+    shadow = contact_shadow(scene, furniture, pose, scale, cfg) * fade
     img = background.astype(np.float64) * (1.0 - cfg.shadow_opacity * shadow)[..., None]
     gain = light_gain(scene, pr.rgb[pr.mask], cfg)
     img[pr.mask] = pr.rgb[pr.mask] * gain
