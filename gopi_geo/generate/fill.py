@@ -43,7 +43,8 @@ def _relax(est: np.ndarray, fixed: np.ndarray, w: np.ndarray, iterations: int) -
 
 def push_pull(image: np.ndarray, hole: np.ndarray, iterations: int = 8) -> np.ndarray:
     """(H, W, C) float64: ``image`` (H, W, C) with the pixels of ``hole`` (H, W) bool filled from the
-    known ones (at least one pixel must be known), ``iterations`` Jacobi steps per pyramid level."""
+    known ones (at least one pixel must be known), ``iterations`` Jacobi steps per pyramid level (a
+    quarter of them on the two finest levels)."""
     img = np.asarray(image, np.float64)
     known = ~np.asarray(hole, bool)
     if not known.any():
@@ -52,9 +53,11 @@ def push_pull(image: np.ndarray, hole: np.ndarray, iterations: int = 8) -> np.nd
     while levels[-1][1].min() == 0 and min(levels[-1][1].shape) > 1:
         levels.append(_down(*levels[-1]))
     est = levels[-1][0]
-    for im, w in reversed(levels[:-1]):
+    for i in range(len(levels) - 2, -1, -1):
+        im, w = levels[i]
         up = np.repeat(np.repeat(est, 2, 0), 2, 1)[:w.shape[0], :w.shape[1]]
-        est = _relax(w[..., None] * im + (1 - w[..., None]) * up, im, w, iterations)
+        n = iterations if i >= 2 else max(1, iterations // 4)  # the two finest levels only smooth the upsampling
+        est = _relax(w[..., None] * im + (1 - w[..., None]) * up, im, w, n)
     return est
 
 
