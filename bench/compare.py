@@ -50,7 +50,7 @@ class CompareConfig:
     ``CandidateConfig.mask``; None = the default): passed to every method call; limit: at most this many cases (None =
     all); metric: how measurements are made; tasks_per_worker: cases a worker process runs before it is
     replaced (None = it lives for the whole run, so a method's models load once per worker, as in
-    `gopi-geo place`; 1 = a fresh process per case); backend, ray_address, chunk_size: the executor's
+    `gopi-geo place`; 1 = a fresh process per case); backend, ray_address, chunk_size, ship_inputs: the executor's
     (``ExecutorConfig``; with Ray, ``workers`` is the CPUs of the local instance it starts)."""
 
     workers: int = 2
@@ -65,13 +65,14 @@ class CompareConfig:
     backend: str = "local"
     ray_address: str | None = None
     chunk_size: int = ExecutorConfig().chunk_size
+    ship_inputs: bool = True
 
     def executor(self) -> ExecutorConfig:
         """The executor's configuration: workers <= 0 runs in this process; the per-case limit is
         enforced in the task (``run_one``), the executor's (twice it, plus 2 minutes) only stops a
         worker stuck in native code; workers are forked, so methods registered at run time reach them."""
         return replace(ExecutorConfig(), backend=self.backend, workers=max(1, self.workers), ray_address=self.ray_address,
-                       chunk_size=self.chunk_size, timeout_s=self.timeout_s * 2 + 120.0, start_method="fork",
+                       chunk_size=self.chunk_size, ship_inputs=self.ship_inputs, timeout_s=self.timeout_s * 2 + 120.0, start_method="fork",
                        in_process=self.workers <= 0 and self.backend == "local", tasks_per_worker=self.tasks_per_worker)
 
 

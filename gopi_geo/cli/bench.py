@@ -92,10 +92,11 @@ def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights,
     """Run METHODS on every case of SPLIT under DATA; write placements/, results.json, table.md, plots."""
     from ..bench.compare import CompareConfig, compare
 
-    executor_config(workers=max(1, workers), **executor)  # the options' errors (ray missing) before any work
+    e = executor_config(workers=max(1, workers), **executor)  # the options' errors (ray missing) before any work
     names = [m.strip() for m in methods.split(",") if m.strip()]
     res = compare(data, split, names, out, CompareConfig(workers=workers, timeout_s=timeout_s, seed=seed, k=k, weights=weights, mask=mask,
-                                                           limit=limit, **executor),
+                                                           limit=limit, backend=e.backend, ray_address=e.ray_address,
+                                                           chunk_size=e.chunk_size, ship_inputs=e.ship_inputs),
                   plots=not no_plots)
     for m, s in res["summary"].items():
         r = s["rates"]["medium"]

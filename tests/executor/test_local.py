@@ -113,3 +113,18 @@ def test_a_case_past_the_memory_bound_is_its_record_and_the_batch_completes(tmp_
     assert (tmp_path / "out" / "ok.json").is_file()
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["counts"]["placed"] == 1 and s["counts"]["crashed"] == 1
+
+
+def test_ray_missing_is_an_error_naming_the_extra(tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed: `import ray` raises ImportError
+    r = CliRunner()
+    for args in (["place", str(EXAMPLE), "--out-dir", str(tmp_path / "o")],
+                 ["bench", "compare", "--data", str(tmp_path), "--out", str(tmp_path / "r")],
+                 ["bench", "make", "--out", str(tmp_path / "d"), "--n-train", "1", "--n-val", "0", "--n-test", "0"]):
+        res = r.invoke(main, args + ["--backend", "ray"])
+        assert res.exit_code == 2 and res.output.strip() == "error: --backend: ray is not installed: pip install 'gopi-geo[ray]'"
+    res = r.invoke(main, ["place", str(EXAMPLE), "--out-dir", str(tmp_path / "o"), "--ray-address", "auto"])
+    assert res.exit_code == 2 and res.output.strip() == "error: --ray-address: is for --backend ray"
+    assert not (tmp_path / "o").exists() and not (tmp_path / "d").exists()

@@ -115,3 +115,48 @@ def test_an_emulated_two_node_cluster_gets_tasks_on_both_nodes():
     finally:
         ray.shutdown()
         cluster.shutdown()
+
+
+def bounded(payload, shared):
+    kind, x = payload
+    if kind == "sleep":
+        time.sleep(x)
+    elif kind == "alloc":
+        return len(bytearray(int(x * 2**20)))
+    return ray.get_runtime_context().get_node_id()
+
+
+def test_ray_tasks_keep_the_time_limit_and_the_memory_bound(local_ray):
+    cfg = ExecutorConfig(backend="ray", workers=2, timeout_s=1.0, memory_mb=100, chunk_size=1)
+    tasks = [Task("slow", ("sleep", 20)), Task("big", ("alloc", 400)), Task("small", ("alloc", 20)), Task("ok", ("id", 0))]
+    t0 = time.perf_counter()
+    got = {o.key: o for o in execute(bounded, tasks, cfg, progress=False)}
+    assert time.perf_counter() - t0 < 15
+    assert (got["slow"].status, got["slow"].error) == ("timeout", "exceeded the 1 s time limit")
+    assert got["big"].status == "memory" and got["big"].error.startswith("MemoryError: over the per-task memory bound of 100 MB")
+    assert (got["small"].status, got["small"].value) == ("ok", 20 * 2**20)
+    assert got["ok"].ok and got["ok"].value == got["ok"].node
+
+
+def test_bench_make_and_compare_on_ray_give_what_the_local_backend_gives(tmp_path, local_ray):
+    r = CliRunner()
+    make = ["bench", "make", "--n-train", "0", "--n-val", "0", "--n-test", "4", "--resolution", "160x120",
+            "--object-resolution", "32", "--workers", "2"]
+    assert r.invoke(main, make + ["--out", str(tmp_path / "dl")]).exit_code == 0
+    res = r.invoke(main, make + ["--out", str(tmp_path / "dr"), "--backend", "ray"])
+    assert res.exit_code == 0, res.output
+    files = sorted(p.relative_to(tmp_path / "dl") for p in (tmp_path / "dl").rglob("*") if p.is_file())
+    assert len(files) > 20 and files == sorted(p.relative_to(tmp_path / "dr") for p in (tmp_path / "dr").rglob("*") if p.is_file())
+    for f in files:
+        if f.name != "manifest.json":  # its last_run says how it was made
+            assert (tmp_path / "dl" / f).read_bytes() == (tmp_path / "dr" / f).read_bytes(), f
+    cmp = ["bench", "compare", "--data", str(tmp_path / "dl"), "--methods", "gt,trivial", "--no-plots", "--workers", "2"]
+    assert r.invoke(main, cmp + ["--out", str(tmp_path / "rl")]).exit_code == 0
+    res = r.invoke(main, cmp + ["--out", str(tmp_path / "rr"), "--backend", "ray", "--chunk-size", "2"])
+    assert res.exit_code == 0, res.output
+    keep = ("method", "case", "status", "measured", "category", "room_type")
+    a, b = (json.loads((tmp_path / d / "results.json").read_text())["records"] for d in ("rl", "rr"))
+    assert len(a) == 8 and [{k: x.get(k) for k in keep} for x in a] == [{k: x.get(k) for k in keep} for x in b]
+    for p in (tmp_path / "rl" / "placements").rglob("*.json"):
+        q = tmp_path / "rr" / p.relative_to(tmp_path / "rl")
+        assert {**json.loads(p.read_text()), "timing_s": 0} == {**json.loads(q.read_text()), "timing_s": 0}
