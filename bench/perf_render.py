@@ -6,7 +6,8 @@ Run on ONE core:
 Cases (640x480): the bundled example case (a chair with a mesh of 176 faces and 7,690 points) and the
 first cases of a benchmark split with the image truth (points only, 4k-45k points; ``--data``). Per
 case: the projection by points (depth-sized splats) and by mesh (rasterized) at the reference pose,
-the fill of M, the whole composite. Target: the projection at 640x480 well under 50 ms on one core.
+the fill of M, the whole composite. Target: the projection at 640x480 well under 50 ms on one core. Figures are CPU time (the process
+is single-threaded), so a loaded machine does not inflate them.
 """
 from __future__ import annotations
 
@@ -22,12 +23,14 @@ for _k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 
 def _median_ms(fn, repeats: int) -> float:
+    """Median milliseconds of ``fn()``: CPU time of this (single-threaded) process, which on a shared
+    machine is what the wall time would be on an idle core (the wall time is printed at the end)."""
     fn()
     ts = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(time.process_time() - t0)
     return 1000.0 * float(np.median(ts))
 
 
@@ -51,6 +54,8 @@ def main(argv=None) -> None:
     pts_only = RenderConfig(use_mesh=False)
     print(f"{'case':<24} {'points':>7} {'faces':>6} {'visible px':>10} {'splats ms':>9} {'mesh ms':>8} {'fill ms':>8} {'composite ms':>12}")
     rows = []
+    w0 = time.perf_counter()
+    c0 = time.process_time()
     for c in cases:
         case, ref = load_case(c), load_reference(c)
         s, f = case.scene, case.furniture
@@ -64,7 +69,9 @@ def main(argv=None) -> None:
         print(f"{c.name:<24} {len(f.points):>7} {nf:>6} {vis:>10} {splat:>9.1f} {'—' if mesh is None else f'{mesh:.1f}':>8} "
               f"{fill:>8.1f} {comp:>12.1f}")
     print(f"projection by splats: median {np.median(rows):.1f} ms, max {np.max(rows):.1f} ms over {len(rows)} cases "
-          f"({s.camera.width}x{s.camera.height}, one core)")
+          f"({s.camera.width}x{s.camera.height}, one core; CPU time)")
+    w, cpu = time.perf_counter() - w0, time.process_time() - c0
+    print(f"this run: {cpu:.1f} s CPU in {w:.1f} s wall ({100 * cpu / w:.0f} % of a core: the machine's load)")
 
 
 if __name__ == "__main__":
