@@ -39,6 +39,8 @@ class RenderConfig:
     zbuffer_eps: float = CheckConfig().zbuffer_eps  # m, hidden where the observed scene is nearer by more than this
     close_px: int = 1  # px, holes of the drawn mask up to about twice this are closed (colour of the nearest pixel)
     use_mesh: bool = True  # draw the mesh when the furniture has one (else always the points)
+    shade_mesh: str = "auto"  # shade mesh pixels by their face normal: "auto" when the colours are not captured
+    # (no views: a catalogue mesh's flat albedo), "always", "never"
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,6 +194,19 @@ def _raster_chunk(tri, tu, tv, tz, u0, v0, bw, bh, area, W, best) -> None:
     np.minimum.at(best, py * W + px, (zq << _IDX_BITS) | t)
 
 
+def _face_shading(camera: Camera, mesh, faces: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(K,) brightness factors of K surface points (K, 3) on mesh faces (K,): 0.55 ambient + 0.3 |cos| of
+    the view angle + 0.2 of the upward share of the normal (light from above)."""
+    V, F = mesh
+    tri = V[F[faces]]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    view = points - camera.center
+    view /= np.maximum(np.linalg.norm(view, axis=1, keepdims=True), 1e-12)
+    n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)  # normals toward the camera
+    return 0.55 + 0.3 * np.abs(np.einsum("ij,ij->i", n, view)) + 0.2 * np.clip(n[:, 2], 0, None)
+
+
 def _close_holes(index: np.ndarray, close_px: int) -> np.ndarray:
     """Fill small holes of a drawn index image (H, W) int64 (-1 = empty) from the nearest drawn pixel."""
     drawn = index >= 0
@@ -247,7 +262,10 @@ def render_furniture(camera: Camera, furniture: FurniturePrior, pose: Pose, scen
             hits = camera.center + zimg[rows, cols, None].astype(np.float64) * camera.rays(
                 np.stack([cols, rows], -1).astype(np.float64))
             _, nearest = cKDTree(pts).query(hits, k=1)
-            rgb[rows, cols] = furniture.colors[nearest]
+            col = furniture.colors[nearest].astype(np.float64)
+            if config.shade_mesh == "always" or (config.shade_mesh == "auto" and not furniture.views):
+                col *= _face_shading(camera, mesh, face[rows, cols], hits)[:, None]
+            rgb[rows, cols] = np.clip(np.rint(col), 0, 255).astype(np.uint8)
     else:
         rect, index, zc = _splat_crop(camera, pts, config.splat_spacing * float(scale), config)
         face = np.full((H, W), -1, np.int64)

@@ -53,13 +53,21 @@ def _square(lo, hi):
 
 
 def test_mesh_projection_of_a_cube_gives_the_expected_pixels():
-    pr = render_furniture(CAM, _cube(True), POSE)
+    pr = render_furniture(CAM, _cube(True), POSE, config=RenderConfig(shade_mesh="never"))
     want = _square(21, 43)
     assert np.array_equal(pr.mask, want)
     assert np.array_equal(pr.drawn, want)
     assert np.allclose(pr.depth[want], 1.8, atol=1e-5) and np.all(pr.depth[~want] == 0)
     # the near face's colour (at its edge the nearest point may be a side face's: same place)
     assert np.all(pr.rgb[_square(22, 42)] == [255, 0, 0]) and np.all(pr.rgb[~want] == 0)
+
+
+def test_mesh_pixels_of_uncaptured_colours_are_shaded_by_their_normal():
+    # no views: the colours are albedo; the face seen head-on (normal along the centre ray, not upward)
+    # gets 0.55 + 0.3 * 1 + 0.2 * 0 = 0.85 of its colour at the image centre
+    pr = render_furniture(CAM, _cube(True), POSE)
+    assert pr.rgb[32, 32].tolist() == [217, 0, 0]
+    assert pr.rgb[21, 21, 0] < 217  # off-centre rays meet the face obliquely: darker
 
 
 def test_splat_projection_of_a_cube_covers_its_pixels_within_a_splat():
