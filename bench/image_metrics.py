@@ -40,11 +40,11 @@ def _region(mask, shape) -> np.ndarray:
 def psnr_in(image: np.ndarray, truth: np.ndarray, mask: np.ndarray) -> float:
     """PSNR (dB, peak 255) of ``image`` against ``truth`` (H, W, 3) uint8 over the pixels of ``mask``
     (H, W) bool; inf when they are equal there."""
-    a, b = np.asarray(image, np.float64), np.asarray(truth, np.float64)
+    a, b = np.asarray(image), np.asarray(truth)
     if a.shape != b.shape:
         raise GopiInputError("image", f"shape {a.shape} does not match the truth's {b.shape}")
     M = _region(mask, a.shape)
-    mse = float(((a[M] - b[M]) ** 2).mean())
+    mse = float(((a[M].astype(np.float64) - b[M]) ** 2).mean())
     return float("inf") if mse == 0 else 10.0 * np.log10(255.0 ** 2 / mse)
 
 
@@ -68,7 +68,13 @@ def ssim_in(image: np.ndarray, truth: np.ndarray, mask: np.ndarray) -> float:
     if a.shape != np.asarray(truth).shape:
         raise GopiInputError("image", f"shape {a.shape} does not match the truth's {np.asarray(truth).shape}")
     M = _region(mask, a.shape)
-    return float(ssim_map(a, truth)[M].mean())
+    # the map inside M only needs M's box grown by the window's reach (truncate 3.5 sigma): same values
+    r = int(np.ceil(3.5 * SSIM_SIGMA)) + 1
+    rows, cols = np.flatnonzero(M.any(1)), np.flatnonzero(M.any(0))
+    v0, v1 = max(rows[0] - r, 0), min(rows[-1] + r + 1, M.shape[0])
+    u0, u1 = max(cols[0] - r, 0), min(cols[-1] + r + 1, M.shape[1])
+    win = (slice(v0, v1), slice(u0, u1))
+    return float(ssim_map(a[win], np.asarray(truth)[win])[M[win]].mean())
 
 
 def measure_image(generated, scene_mask: np.ndarray, truth_rgb: np.ndarray, truth_mask: np.ndarray,

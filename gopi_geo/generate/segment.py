@@ -32,19 +32,29 @@ def difference_segmenter(image: np.ndarray, background: np.ndarray, region: np.n
     optional ``depth`` (H, W) metres is nearer than ``background_depth`` (H, W) by more than
     ``depth_threshold``; a pixel that is only darker than the background at its chromaticity is a shadow
     (``shadow_chroma``, ``shadow_ratio``); closed by ``close_px``, pieces under ``min_area`` pixels removed."""
-    im = np.asarray(image, np.float64)
-    bg = np.asarray(background, np.float64)
-    R = np.asarray(region, bool)
+    im, bg, R = np.asarray(image), np.asarray(background), np.asarray(region, bool)
     if im.shape != bg.shape or im.ndim != 3 or im.shape[:2] != R.shape:
         raise GopiInputError("background", f"shapes differ: image {im.shape}, background {bg.shape}, region {R.shape}")
-    m = np.linalg.norm(im - bg, axis=-1) > config.color_threshold
+    out = np.zeros(R.shape, bool)
+    if not R.any():
+        return out
+    rows, cols = np.flatnonzero(R.any(1)), np.flatnonzero(R.any(0))
+    win = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))  # everything happens inside the region's box
+    d = bd = None
+    if depth is not None and background_depth is not None:
+        d, bd = np.asarray(depth, np.float64)[win], np.asarray(background_depth, np.float64)[win]
+    out[win] = _segment(im[win].astype(np.float64), bg[win].astype(np.float64), R[win], d, bd, config)
+    return out
+
+
+def _segment(im, bg, R, d, bd, config: SegmentConfig) -> np.ndarray:
+    m = np.sqrt(((im - bg) ** 2).sum(-1)) > config.color_threshold
     if config.shadow_chroma > 0:
         si, sb = im.sum(-1) + 1e-6, bg.sum(-1) + 1e-6
         chroma = np.abs(im / si[..., None] - bg / sb[..., None]).max(-1)
         ratio = si / sb
         m &= ~((chroma < config.shadow_chroma) & (ratio >= config.shadow_ratio[0]) & (ratio <= config.shadow_ratio[1]))
-    if depth is not None and background_depth is not None:
-        d, bd = np.asarray(depth, np.float64), np.asarray(background_depth, np.float64)
+    if d is not None:
         m |= (d > 0) & ((bd <= 0) | (d < bd - config.depth_threshold))
     m &= R
     if config.close_px > 0 and m.any():
