@@ -124,6 +124,24 @@ def overhead_config(name, cases, out: Path, n1: int, seconds: float) -> dict:
             "result_bytes": size, "steady_s_per_task": per, "overhead_s_per_task": workers * per - seconds}
 
 
+def driver_costs(cases, out: Path, result_bytes: int = 20000) -> dict:
+    """What the driver spends per case, alone: packing a case to ship it (reading its files) and
+    writing one placement json atomically (temporary file, fsync, rename, folder fsync)."""
+    from gopi_geo.executor import pack_dir
+    from gopi_geo.io.atomic import atomic_write
+
+    t0 = time.perf_counter()
+    sizes = [sum(len(b) for b in pack_dir(c).files.values()) for c in cases]
+    pack_s = (time.perf_counter() - t0) / len(cases)
+    data = b"x" * result_bytes
+    t0 = time.perf_counter()
+    for i in range(len(cases)):
+        atomic_write(out / "driver" / f"{i}.json", lambda p: Path(p).write_bytes(data))
+    write_s = (time.perf_counter() - t0) / len(cases)
+    return {"case_mb_mean": float(np.mean(sizes)) / 2**20, "pack_s_per_case": pack_s, "write_s_per_case": write_s,
+            "result_bytes": result_bytes}
+
+
 def identical(out: Path, a: str, b: str) -> bool:
     """The placement files of two configurations are the same, timing aside."""
     def load(d):
@@ -164,6 +182,8 @@ def main(argv=None):
             for name in args.configs.split(","):
                 over.append(overhead_config(name, cases, out, args.n1, args.sleep))
                 print(json.dumps(over[-1]), flush=True)
+        driver = driver_costs(cases, out)
+        print(json.dumps(driver), flush=True)
         base = next((r for r in rows if r["config"] == "local-1"), None)
         for r in rows:
             r["same_placements_as_local-1"] = bool(base) and identical(out, "local-1", r["config"])
@@ -192,9 +212,13 @@ def main(argv=None):
         for r in over:
             print(f"| {r['config']} | {r['workers']} | {r['chunk_size']} | {r['ship_inputs'] and r['config'].startswith('ray')} | "
                   f"{r['steady_s_per_task']:.3f} | {1000 * r['overhead_s_per_task']:.1f} | {100 * r['overhead_s_per_task'] / geo:.1f} % |")
+    print(f"\nThe driver alone, per case: packing (reading) a {driver['case_mb_mean']:.2f} MB case "
+          f"{1000 * driver['pack_s_per_case']:.1f} ms, an atomic write of a {driver['result_bytes'] // 1000} kB placement "
+          f"{1000 * driver['write_s_per_case']:.1f} ms")
     Path(args.json).parent.mkdir(parents=True, exist_ok=True)
     Path(args.json).write_text(json.dumps({"data": args.data, "split": args.split, "n": len(cases), "method": args.method,
-                                           "cpus": os.cpu_count(), "load_average": load, "rows": rows, "overhead": over},
+                                           "cpus": os.cpu_count(), "load_average": load, "rows": rows, "overhead": over,
+                                           "driver": driver},
                                           indent=2))
 
 
