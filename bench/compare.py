@@ -190,6 +190,12 @@ def _task(payload, shared=None) -> tuple[dict, Placement | None]:
     return measure_one(*payload)
 
 
+def _ship_case(payload) -> tuple:
+    """The task as it travels to a Ray worker: its case folder as bytes."""
+    m, case_dir, key, cfg = payload
+    return m, pack_dir(case_dir), key, cfg
+
+
 def _lost(method: str, key: str, o) -> dict:
     """The record of a (method, case) whose worker died or got stuck: a failure on that case."""
     status = "timeout" if o.status == "timeout" else "error"
@@ -215,13 +221,10 @@ def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = Compar
     for m in methods:  # fail fast on unknown names, in the parent
         if m != GT:
             get_method(m)
-    ecfg = cfg.executor()
-    ship = ecfg.backend == "ray" and ecfg.ship_inputs
-    packed = {c: pack_dir(c) for c in cases} if ship else {}
     pairs = [(m, c, _case_key(c, data)) for m in methods for c in cases]
-    tasks = [Task(f"{m}/{key}", (m, packed.get(c, c), key, cfg)) for m, c, key in pairs]
+    tasks = [Task(f"{m}/{key}", (m, c, key, cfg)) for m, c, key in pairs]
     by_task = {}
-    for o in execute(_task, tasks, ecfg, progress=progress, desc="compare", unit="case"):
+    for o in execute(_task, tasks, cfg.executor(), progress=progress, desc="compare", unit="case", ship=_ship_case):
         m, key = o.key.split("/", 1)
         if o.ok:
             rec, placement = o.value

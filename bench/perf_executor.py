@@ -1,14 +1,14 @@
 """Throughput of the batch executor: `gopi-geo place --method geo` on the same cases with the local
 and the Ray backend, 1 and 2 workers, in one run (docs/scaling.md).
 
-Each configuration places the cases through ``gopi_geo.cli.place.run_batch`` (what the CLI runs,
-its writer included): after Ray's start-up (``start_s``) and a warm-up batch of ``2 x workers`` cases
-(worker start, imports: ``warmup_s``), a batch of the first N1 cases and one of all N (each with its
-own worker processes for the local backend; Ray keeps its workers). The steady time per case is
+Each configuration runs the real `gopi-geo place` (one process per batch, its writer included) on
+the first ``2 x workers`` cases (``startup_batch_s``: the process, imports, Ray's start-up and the
+first cases), on the first N1 cases and on all N. The steady time per case is
 ``(wall_N - wall_N1) / (N - N1)`` (start-up cancels out); against the time a case spends in its
 worker (``task_s``: case load + placement, from placement.json), the per-case overhead of the
 executor is ``workers x steady time per case - task_s`` (scheduling, shipping the case and the
-result, unpacking, the driver's atomic write, idle slots). Ray's overhead is also given as a share of the mean `geo`
+result, unpacking, the driver's atomic write, idle slots). On a machine shared with other work
+these figures move with the load; the sleep-task micro-benchmark below isolates the executor's cost. Ray's overhead is also given as a share of the mean `geo`
 placement of the local 1-worker run. Single-threaded BLAS everywhere (one CPU per worker).
 
     python bench/perf_executor.py --data data/hard_val --split val --n 40
@@ -23,6 +23,8 @@ for _v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
 import argparse  # noqa: E402
 import json  # noqa: E402
 import shutil  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 from dataclasses import replace  # noqa: E402
@@ -37,36 +39,26 @@ CONFIGS = {  # name: (backend, workers, chunk size, ship inputs)
 }
 
 
-def _batch(cases, cfg, d: Path, method: str) -> tuple[float, list]:
-    from gopi_geo.cli import place as P
-
-    jobs = [(c, method, None, 0, None, "auto", d / f"{Path(c).name}.json", False, False) for c in cases]
-    records = {}
+def _batch(cases, cfg_args: list, d: Path, method: str) -> tuple[float, list]:
+    """One `gopi-geo place` process on ``cases`` (its wall time, start-up included) and its records."""
+    cli = Path(sys.executable).parent / "gopi-geo"
     t0 = time.perf_counter()
-    P.run_batch(jobs, cfg, on_result=records.__setitem__, progress=False)
-    return time.perf_counter() - t0, [records[i] for i in sorted(records)]
+    subprocess.run([str(cli), "place", *cases, "--method", method, "--out-dir", str(d), *cfg_args],
+                   check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wall = time.perf_counter() - t0
+    recs = json.loads((d / "summary.json").read_text())["records"] if len(cases) > 1 else []
+    return wall, recs
 
 
 def run_config(name, cases, out: Path, method: str, n1: int) -> dict:
-    """One configuration: its start-up (Ray's) and a warm-up batch, then batches of ``n1`` and of all
-    the cases; the steady time per case is their difference over the extra cases."""
-    from gopi_geo.config import RESOURCE_BUDGET, ExecutorConfig
-    from gopi_geo.executor import ray_backend
-
+    """One configuration: `gopi-geo place` on the first 2 x workers cases (start-up: process, imports,
+    Ray), on the first ``n1`` and on all of them; the steady time per case is the difference of the
+    last two over the extra cases (start-up cancels out)."""
     backend, workers, chunk, ship = CONFIGS[name]
-    cfg = replace(ExecutorConfig(), backend=backend, workers=workers, chunk_size=chunk, ship_inputs=ship,
-                  memory_mb=RESOURCE_BUDGET.max_rss_mb, timeout_s=60.0)
-    t0 = time.perf_counter()
-    ray = ray_backend.import_ray() if backend == "ray" else None
-    started = ray is not None and ray_backend.start(cfg, ray)
-    try:
-        start_s = time.perf_counter() - t0
-        warm_s, _ = _batch(cases[: 2 * workers], cfg, out / f"{name}.warm", method)
-        t1, _ = _batch(cases[:n1], cfg, out / f"{name}.n1", method)
-        t2, recs = _batch(cases, cfg, out / name, method)
-    finally:
-        if started:
-            ray.shutdown()
+    args = ["--workers", str(workers), "--backend", backend, "--chunk-size", str(chunk)] + ([] if ship else ["--shared-fs"])
+    warm_s, _ = _batch(cases[: 2 * workers], args, out / f"{name}.warm", method)
+    t1, _ = _batch(cases[:n1], args, out / f"{name}.n1", method)
+    t2, recs = _batch(cases, args, out / name, method)
     ok = [r for r in recs if r["status"] in ("placed", "infeasible")]
     timing = [json.loads(Path(r["out"]).read_text())["timing_s"] for r in ok]
     per_case = (t2 - t1) / (len(cases) - n1)
@@ -74,7 +66,7 @@ def run_config(name, cases, out: Path, method: str, n1: int) -> dict:
     task_s = float(np.mean([json.loads(Path(r["out"]).read_text())["timing_s"]["with_load"] for r in recs[n1:]
                             if r["status"] in ("placed", "infeasible")]))
     return {"config": name, "backend": backend, "workers": workers, "chunk_size": chunk, "ship_inputs": ship,
-            "n": len(cases), "n1": n1, "ok": len(ok), "start_s": start_s, "warmup_s": warm_s, "wall_n1_s": t1, "wall_s": t2,
+            "n": len(cases), "n1": n1, "ok": len(ok), "startup_batch_s": warm_s, "wall_n1_s": t1, "wall_s": t2,
             "cases_per_s_wall": len(cases) / t2, "cases_per_s_steady": 1.0 / per_case, "task_s_mean": task_s,
             "placement_s_mean": float(np.mean([t["total"] for t in timing])),
             "overhead_s_per_case": workers * per_case - task_s}
@@ -106,8 +98,8 @@ def overhead_config(name, cases, out: Path, n1: int, seconds: float) -> dict:
 
     def batch(cs, tag):
         t0 = time.perf_counter()
-        tasks = [Task(str(i), (pack_dir(c) if backend == "ray" and ship else c, seconds, size)) for i, c in enumerate(cs)]
-        for o in execute(sleep_task, tasks, cfg, progress=False):
+        tasks = [Task(str(i), (c, seconds, size)) for i, c in enumerate(cs)]
+        for o in execute(sleep_task, tasks, cfg, progress=False, ship=lambda p: (pack_dir(p[0]),) + p[1:]):
             atomic_write(out / f"{name}.{tag}" / f"{o.key}.json", lambda p, b=o.value: Path(p).write_bytes(b))
         return time.perf_counter() - t0
 
@@ -194,12 +186,12 @@ def main(argv=None):
     load = os.getloadavg()
     print(f"\n{len(cases)} cases of {args.data}/{args.split}, method {args.method}, {os.cpu_count()} CPUs, "
           f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}\n")
-    print("| config | workers | chunk | start-up + warm-up (s) | wall N (s) | cases/s (wall N) | cases/s (steady) | task (s) "
+    print("| config | workers | chunk | first 2 x workers cases (s) | wall N (s) | cases/s (wall N) | cases/s (steady) | task (s) "
           "| overhead / case (ms) | over local-1, share of a geo placement | same placements |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         share = r.get("overhead_share_of_geo")
-        print(f"| {r['config']} | {r['workers']} | {r['chunk_size']} | {r['start_s'] + r['warmup_s']:.1f} | "
+        print(f"| {r['config']} | {r['workers']} | {r['chunk_size']} | {r['startup_batch_s']:.1f} | "
               f"{r['wall_s']:.1f} | {r['cases_per_s_wall']:.2f} | "
               f"{r['cases_per_s_steady']:.2f} | {r['task_s_mean']:.3f} | {1000 * r['overhead_s_per_case']:.0f} | "
               f"{'-' if share is None else f'{100 * share:.1f} %'} | {r['same_placements_as_local-1']} |")

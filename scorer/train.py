@@ -116,9 +116,9 @@ def collect(case_dirs, seed: int = 0, features: FeatureConfig = FeatureConfig(),
     from gopi_geo.executor import Task, execute, pack_dir
 
     ecfg = executor if executor is not None else replace(ExecutorConfig(), workers=workers, memory_mb=None)
-    ship = ecfg.backend == "ray" and ecfg.ship_inputs
-    tasks = [Task(f"{i}:{d}", (pack_dir(d) if ship else d, seed, features)) for i, d in enumerate(case_dirs)]
-    got = {o.key: o for o in execute(_job, tasks, ecfg, progress=progress, desc="candidates", unit="case")}
+    tasks = [Task(f"{i}:{d}", (d, seed, features)) for i, d in enumerate(case_dirs)]
+    got = {o.key: o for o in execute(_job, tasks, ecfg, progress=progress, desc="candidates", unit="case",
+                                     ship=lambda p: (pack_dir(p[0]),) + p[1:])}
     failed = {k: o.error for k, o in got.items() if not o.ok}
     if failed:
         warnings.warn(f"{len(failed)} cases left out of the candidates, their tasks failed: "

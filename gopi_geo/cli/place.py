@@ -212,6 +212,11 @@ def _fail(args, status: str, err: str, seconds: float) -> dict:
     return rec
 
 
+def _ship_case(job) -> tuple:
+    """The job as it travels to a Ray worker: its case folder as bytes."""
+    return (pack_dir(job[0]),) + tuple(job[1:])
+
+
 def run_batch(jobs: list, cfg: ExecutorConfig, stop=lambda: False, on_result=lambda i, rec: None,
               progress: bool = True, desc: str | None = None, fn=None) -> None:
     """Place ``jobs`` (tuples: case, method, k, seed, weights, mask, out path, viz, glb) on the
@@ -224,8 +229,9 @@ def run_batch(jobs: list, cfg: ExecutorConfig, stop=lambda: False, on_result=lam
         w = Path(jobs[0][4])
         shared = {"weights": {"name": w.name,
                               "files": {p.name: p.read_bytes() for p in (w, Path(str(w) + ".json")) if p.is_file()}}}
-    tasks = [Task(str(i), (pack_dir(j[0]),) + tuple(j[1:]) if ship else j) for i, j in enumerate(jobs)]
-    for o in execute(fn or _place_task, tasks, cfg, shared=shared, stop=stop, progress=progress, desc=desc, unit="case"):
+    tasks = [Task(str(i), j) for i, j in enumerate(jobs)]
+    for o in execute(fn or _place_task, tasks, cfg, shared=shared, stop=stop, progress=progress, desc=desc, unit="case",
+                     ship=_ship_case):
         i = int(o.key)
         on_result(i, _land(jobs[i], o))
 

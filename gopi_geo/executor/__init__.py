@@ -38,12 +38,16 @@ def check_config(cfg: ExecutorConfig) -> None:
 
 
 def execute(fn, tasks, cfg: ExecutorConfig = ExecutorConfig(), shared=None, stop=lambda: False,
-            progress: bool = True, desc: str | None = None, unit: str = "task", initial: int = 0, total: int | None = None):
+            progress: bool = True, desc: str | None = None, unit: str = "task", initial: int = 0, total: int | None = None,
+            ship=None):
     """Run ``fn(task.payload, shared)`` for every task of ``tasks`` on ``cfg.backend``; yields an
     ``Outcome`` per task as it finishes. ``fn`` must be a module-level function (it is pickled by
     reference); ``shared``: read-only data every task gets (sent once per worker; with Ray, once into
     the object store). ``stop()`` True: no new task starts (the running ones finish; the rest yield
-    nothing). A progress bar (tqdm) counts the tasks' ``units`` (``initial`` of ``total`` done before)."""
+    nothing). A progress bar (tqdm) counts the tasks' ``units`` (``initial`` of ``total`` done before).
+    ``ship(payload)``: with Ray and ``cfg.ship_inputs``, what a payload becomes just before its task
+    is sent (e.g. its case folder packed into bytes, ``pack_dir``): only the tasks in flight are held
+    in memory."""
     from tqdm import tqdm
 
     check_config(cfg)
@@ -60,7 +64,7 @@ def execute(fn, tasks, cfg: ExecutorConfig = ExecutorConfig(), shared=None, stop
     units = {t.key: t.units for t in tasks}
     n = sum(units.values()) + initial if total is None else total
     with tqdm(total=n, initial=initial, desc=desc, unit=unit, disable=not progress, smoothing=0.05) as bar, \
-            closing(run(fn, tasks, cfg, shared, stop)) as outcomes:
+            closing(run(fn, tasks, cfg, shared, stop, **({"ship": ship} if cfg.backend == "ray" else {}))) as outcomes:
         for o in outcomes:
             bar.update(units[o.key])
             yield o

@@ -62,8 +62,16 @@ def start(cfg, ray):
     return True
 
 
-def run_ray(fn, tasks, cfg, shared=None, stop=lambda: False):
-    """The tasks as Ray tasks (chunks of ``chunks_of`` tasks); yields one outcome per task key."""
+def run_ray(fn, tasks, cfg, shared=None, stop=lambda: False, ship=None):
+    """The tasks as Ray tasks (chunks of ``chunks_of`` tasks); yields one outcome per task key. With
+    ``cfg.ship_inputs``, ``ship(payload)`` makes each payload what travels, as its chunk is sent."""
+    from dataclasses import replace
+
+    def sent(chunk):
+        if ship is None or not cfg.ship_inputs:
+            return chunk
+        return [replace(t, payload=ship(t.payload)) for t in chunk]
+
     ray = import_ray()
     started = start(cfg, ray)
     try:
@@ -82,7 +90,7 @@ def run_ray(fn, tasks, cfg, shared=None, stop=lambda: False):
         while True:
             while todo and len(inflight) < 2 * slots and not stop():
                 chunk = todo.popleft()
-                ref = remote.remote(fn, chunk, shared_ref, cfg.memory_mb, cfg.timeout_s)
+                ref = remote.remote(fn, sent(chunk), shared_ref, cfg.memory_mb, cfg.timeout_s)
                 inflight[ref] = (chunk, time.monotonic())
             if not inflight:
                 return
