@@ -40,11 +40,18 @@ def test_place_on_the_bundled_case(example, method):
 
 
 def test_every_registered_method_runs_and_k_reaches_it(example):
+    from gopi_geo.scorer.gopi.config import METHODS as ONE_POSE  # learned-only GOPI: one pose
+    from gopi_geo.scorer.gopi.weights import untrained_methods
+
     case, _ = example
     for method in gopi_geo.available_methods():
+        if method in untrained_methods():  # no shipped weights yet: a clear error, never random weights
+            with pytest.raises(gopi_geo.GopiInputError, match="no trained weights yet"):
+                gopi_geo.place(case.scene, case.furniture, method=method, k=2, seed=0)
+            continue
         pl = gopi_geo.place(case.scene, case.furniture, method=method, k=2, seed=0)
         assert pl.method == method and "total" in pl.timing_s
-        assert len(pl.alternatives) == (0 if method == "trivial" else 2), method
+        assert len(pl.alternatives) == (0 if method == "trivial" or method in ONE_POSE else 2), method
 
 
 def test_bad_options_are_input_errors(example):
@@ -64,7 +71,10 @@ def test_no_method_reads_the_reference(tmp_path, monkeypatch):
     case_dir = tmp_path / "case"
     shutil.copytree(EXAMPLE, case_dir)
     (case_dir / "reference.json").unlink()
-    for method in gopi_geo.available_methods():
+    from gopi_geo.scorer.gopi.weights import untrained_methods
+
+    runnable = [m for m in gopi_geo.available_methods() if m not in untrained_methods()]
+    for method in runnable:
         assert isinstance(gopi_geo.place_case(case_dir, method=method), gopi_geo.Placement)
     # ... and with it present, opening it from inside a method raises (and is recorded)
     case = load_case(EXAMPLE)
@@ -82,7 +92,7 @@ def test_no_method_reads_the_reference(tmp_path, monkeypatch):
     with pytest.raises(PermissionError):  # the guard works
         (EXAMPLE / "reference.json").read_text()
     tried.clear()
-    for method in gopi_geo.available_methods():
+    for method in runnable:
         gopi_geo.place(case.scene, case.furniture, method=method)
     assert tried == []
 

@@ -16,6 +16,7 @@ Poses are (4, 4) world-from-object matrices [[Rz(yaw), t], [0, 1]]; metres, radi
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,13 +55,30 @@ def _schedule(cfg: InferConfig, tau: int) -> tuple[float, float, float, float]:
     return cfg.step_t * a, cfg.step_yaw * a, cfg.noise_t * b, cfg.noise_yaw * b
 
 
-@torch.no_grad()
+@contextmanager
+def one_thread():
+    """Run torch on one intra-op thread inside the block, restoring the caller's setting after: the
+    network's tensors are small, and on a shared machine more threads only wait for each other."""
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(n)
+
+
 def refine(net, arrays: dict, starts: np.ndarray, inputs: InputConfig, cfg: InferConfig = InferConfig(), seed: int = 0,
            max_steps: int | None = None, noise: bool = True, keep_trace: bool = False) -> Refinement:
     """Refine R start poses ``starts`` (R, 4, 4) of one case (``inputs.case_arrays``) with ``net``
     (any callable State -> {"t", "u_theta", "u_phi"}), all in one batch. ``cfg.iterative`` False: one
     pass, the whole predicted update applied. ``max_steps`` overrides ``cfg.max_steps`` (the
-    polishing stage runs a few); ``noise`` False: no exploration noise. Deterministic for ``seed``."""
+    polishing stage runs a few); ``noise`` False: no exploration noise. Deterministic for ``seed``.
+    Runs on one torch thread (``one_thread``)."""
+    with one_thread(), torch.no_grad():
+        return _refine(net, arrays, starts, inputs, cfg, seed, max_steps, noise, keep_trace)
+
+
+def _refine(net, arrays, starts, inputs, cfg, seed, max_steps, noise, keep_trace) -> Refinement:
     rng = np.random.default_rng(seed)
     starts = np.asarray(starts, np.float64).reshape(-1, 4, 4)
     R = len(starts)

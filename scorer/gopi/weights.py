@@ -70,3 +70,13 @@ def network_for(variant: str, weights=None) -> GopiNet:
                        f"`gopi-geo train gopi --variant {variant} --data data/hard_tr --out runs/gopi/{variant}` and pass "
                        f"--weights runs/gopi/{variant}/weights.pt (or copy that file to {p})")
     return _cached(str(p))
+
+
+def untrained_methods() -> set[str]:
+    """The registered GOPI methods (and "geo+scorer+refine") whose variant has no shipped weights:
+    they raise a GopiInputError unless given ``weights``."""
+    from .config import METHODS
+
+    missing = {v for v in {v for v, _ in METHODS.values()} if not shipped_path(v).is_file()}
+    out = {m for m, (v, _) in METHODS.items() if v in missing}
+    return out | ({"geo+scorer+refine"} if "dual" in missing else set())

@@ -43,7 +43,9 @@ def test_registry(monkeypatch):
     from gopi_geo.placer.trivial import trivial
 
     # the core's own methods, and the learned ones from the package's entry points (named, not imported)
-    assert set(methods.available_methods()) == {"trivial", "geo", "geo+scorer", "geo+gb"}
+    from gopi_geo.scorer.gopi.config import METHODS as GOPI
+
+    assert set(methods.available_methods()) == {"trivial", "geo", "geo+scorer", "geo+gb", "geo+scorer+refine", *GOPI}
     assert methods.CORE["geo"] == "gopi_geo.placer.methods:geo"
     assert methods._entry_points()["geo+scorer"] == "gopi_geo.scorer.methods:geo_scorer"
     assert methods.get_method("trivial") is trivial

@@ -24,12 +24,18 @@ def run(*args, env=None):
 
 
 def test_place_every_method_writes_a_placement_with_k_alternatives(tmp_path):
+    from gopi_geo.scorer.gopi.config import METHODS as ONE_POSE  # learned-only GOPI: one pose
+    from gopi_geo.scorer.gopi.weights import untrained_methods
+
     for method in gopi_geo.available_methods():
         out = tmp_path / f"{method}.json"
         res = run("place", EXAMPLE, "--method", method, "--out", out, "--k", 3)
+        if method in untrained_methods():  # no shipped weights yet: a one-line error saying how to train them
+            assert res.exit_code == 2 and "no trained weights yet" in res.output and "gopi-geo train gopi" in res.output
+            continue
         assert res.exit_code == 0, res.output  # `--method trivial --out x.json` used to crash after writing
         d = json.loads(out.read_text())
-        assert d["method"] == method and len(d["alternatives"]) == (0 if method == "trivial" else 3)
+        assert d["method"] == method and len(d["alternatives"]) == (0 if method in ("trivial", *ONE_POSE) else 3)
         assert f"-> {out}" in res.output and "total" in d["timing_s"]
 
 

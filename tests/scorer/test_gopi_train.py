@@ -7,12 +7,20 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 import torch
 
 from gopi_geo.scorer.gopi.inputs import InputCache
 from gopi_geo.scorer.gopi.model import GopiNet
 from gopi_geo.scorer.gopi.states import inverse, pose_matrix, training_batch
+from gopi_geo.scorer.gopi.infer import one_thread
 from gopi_geo.scorer.gopi.train import plot_history, step_loss, train
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    with one_thread():  # tiny tensors: more threads only wait for each other on a shared machine
+        yield
 
 
 def test_perturbed_state_is_the_reference_environment_moved_by_the_target_update(tiny_cache, tiny_cfg):
