@@ -36,6 +36,10 @@ class Item:
     yaw: float          # local yaw (front direction)
     group: int
     free: bool = False  # a free (not wall/group-aligned) orientation
+    # radians: half-width of the uniform yaw noise that nothing else in the scene reveals (a chair's
+    # jitter at its table; pi: any yaw); 0 where walls, a parent or the group fix the yaw. Recorded
+    # only (no random draw depends on it): ``bench/yaw_ceiling.py`` reads it
+    spread: float = 0.0
 
     @property
     def size(self) -> np.ndarray:
@@ -131,10 +135,12 @@ class Layout:
                 break
         return None
 
-    def relative(self, parent: Item, category: str, mesh: Mesh, dx: float, dy: float, dyaw: float, group: int, free=False):
+    def relative(self, parent: Item, category: str, mesh: Mesh, dx: float, dy: float, dyaw: float, group: int, free=False,
+                 spread: float = 0.0):
         """Place ``mesh`` at (dx, dy) in ``parent``'s frame, yawed by parent.yaw + dyaw."""
         c, s = np.cos(parent.yaw), np.sin(parent.yaw)
-        it = Item(category, mesh, parent.x + c * dx - s * dy, parent.y + s * dx + c * dy, 0.0, parent.yaw + dyaw, group, free)
+        it = Item(category, mesh, parent.x + c * dx - s * dy, parent.y + s * dx + c * dy, 0.0, parent.yaw + dyaw, group, free,
+                  spread)
         return it if self.add(it) else None
 
     def free_standing(self, category: str, mesh: Mesh, group: int, yaw: float | None = None, tries: int = 30, margin: float = 0.3):
@@ -143,7 +149,7 @@ class Layout:
             x, y = self.rng.uniform(x0 + margin, x1 - margin), self.rng.uniform(y0 + margin, y1 - margin)
             free = yaw is None
             a = self.rng.uniform(-np.pi, np.pi) if free else yaw
-            it = Item(category, mesh, float(x), float(y), 0.0, float(a), group, free)
+            it = Item(category, mesh, float(x), float(y), 0.0, float(a), group, free, np.pi if free else 0.0)
             if self.add(it):
                 return it
         return None
@@ -175,8 +181,8 @@ class Layout:
 
 
 def _jitter(rng, p_free: float, amp: float):
-    """A small yaw perturbation with probability p_free (free orientation), else 0."""
-    return (float(rng.uniform(-amp, amp)), True) if rng.random() < p_free else (0.0, False)
+    """A small yaw perturbation with probability p_free (free orientation), else 0: (yaw, free, spread)."""
+    return (float(rng.uniform(-amp, amp)), True, amp) if rng.random() < p_free else (0.0, False, 0.0)
 
 
 def _seat_around(L: Layout, table: Item, chair_cat: str, rng, g):
@@ -188,16 +194,17 @@ def _seat_around(L: Layout, table: Item, chair_cat: str, rng, g):
             m = fm.build(chair_cat, np.random.default_rng(style))  # matching chairs
             cs = m.bounds[1] - m.bounds[0]
             dy = (k - (n_side - 1) / 2) * (sy / n_side)
-            j, free = _jitter(rng, 0.8, 0.45) if L.angled else _jitter(rng, 0.25, 0.3)  # angled: chairs pulled out and turned
+            j, free, sp = _jitter(rng, 0.8, 0.45) if L.angled else _jitter(rng, 0.25, 0.3)  # angled: chairs pulled out and turned
             L.relative(table, chair_cat, m, side * (sx / 2 + cs[0] / 2 + rng.uniform(0.06, 0.18)), dy,
-                       (np.pi if side > 0 else 0.0) + j, g, free)
+                       (np.pi if side > 0 else 0.0) + j, g, free, sp)
     if sy > 1.5 or rng.random() < 0.5:
         for side in (1, -1):
             if rng.random() < 0.6:
                 m = fm.build(chair_cat, np.random.default_rng(style))
                 cs = m.bounds[1] - m.bounds[0]
-                j, free = _jitter(rng, 0.6, 0.4) if L.angled else (0.0, False)
-                L.relative(table, chair_cat, m, 0.0, side * (sy / 2 + cs[0] / 2 + rng.uniform(0.06, 0.18)), -side * np.pi / 2 + j, g, free)
+                j, free, sp = _jitter(rng, 0.6, 0.4) if L.angled else (0.0, False, 0.0)
+                L.relative(table, chair_cat, m, 0.0, side * (sy / 2 + cs[0] / 2 + rng.uniform(0.06, 0.18)), -side * np.pi / 2 + j, g,
+                           free, sp)
 
 
 def _seat_round(L: Layout, table: Item, rng, g):
@@ -303,9 +310,10 @@ def _sofa_group(L: Layout, rng):
             if rng.random() < 0.4:
                 m = fm.build("armchair", rng)
                 a = m.bounds[1] - m.bounds[0]
-                j, free = _jitter(rng, 0.85, 0.7) if L.angled else _jitter(rng, 0.35, 0.45)
+                j, free, sp = _jitter(rng, 0.85, 0.7) if L.angled else _jitter(rng, 0.35, 0.45)
                 dx = sofa.size[0] / 2 + 0.4 + table.size[0] / 2
-                L.relative(sofa, "armchair", m, dx, s * (table.size[1] / 2 + a[0] / 2 + rng.uniform(0.3, 0.5)), -s * np.pi / 2 + j, g, free)
+                L.relative(sofa, "armchair", m, dx, s * (table.size[1] / 2 + a[0] / 2 + rng.uniform(0.3, 0.5)), -s * np.pi / 2 + j, g,
+                           free, sp)
     return sofa
 
 
@@ -317,8 +325,9 @@ def _desk_group(L: Layout, rng):
     cat = "office_chair" if rng.random() < 0.6 else "chair"
     m = fm.build(cat, rng)
     c = m.bounds[1] - m.bounds[0]
-    j, free = _jitter(rng, 0.85, 0.8) if L.angled else _jitter(rng, 0.4, 0.5)
-    L.relative(desk, cat, m, desk.size[0] / 2 + c[0] / 2 + rng.uniform(0.08, 0.3), rng.uniform(-0.15, 0.15), np.pi + j, g, free)
+    j, free, sp = _jitter(rng, 0.85, 0.8) if L.angled else _jitter(rng, 0.4, 0.5)
+    L.relative(desk, cat, m, desk.size[0] / 2 + c[0] / 2 + rng.uniform(0.08, 0.3), rng.uniform(-0.15, 0.15), np.pi + j, g, free,
+               sp)
     return desk
 
 
