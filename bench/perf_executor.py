@@ -158,6 +158,9 @@ def main(argv=None):
     ap.add_argument("--configs", default=",".join(CONFIGS), help=f"comma-separated, of {', '.join(CONFIGS)}")
     ap.add_argument("--json", default="runs/issue20/perf_executor.json", help="where the figures go")
     ap.add_argument("--sleep", type=float, default=0.25, help="task length of the overhead micro-benchmark (s; 0 = skip it)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of the micro-benchmark (the median is reported)")
+    ap.add_argument("--skip-place", action="store_true", help="only the micro-benchmark and the driver's costs")
+    ap.add_argument("--geo-s", type=float, default=0.24, help="with --skip-place: the geo placement the shares are of (s)")
     args = ap.parse_args(argv)
 
     from gopi_geo.io.cases import list_cases
@@ -166,14 +169,21 @@ def main(argv=None):
     out = Path(tempfile.mkdtemp(prefix="perf_executor_"))
     rows = []
     try:
-        for name in args.configs.split(","):
+        for name in [] if args.skip_place else args.configs.split(","):
             rows.append(run_config(name, cases, out, args.method, args.n1))
             print(json.dumps(rows[-1]), flush=True)
         over = []
         if args.sleep:
-            for name in args.configs.split(","):
-                over.append(overhead_config(name, cases, out, args.n1, args.sleep))
-                print(json.dumps(over[-1]), flush=True)
+            runs = {}
+            for rep in range(args.repeat):  # the configurations interleaved, so a change of load hits them all
+                for name in args.configs.split(","):
+                    r = overhead_config(name, cases, out, args.n1, args.sleep)
+                    runs.setdefault(name, []).append(r)
+                    print(json.dumps(r), flush=True)
+            for name, rs in runs.items():
+                ov = [r["overhead_s_per_task"] for r in rs]
+                over.append(dict(rs[0], overhead_s_per_task=float(np.median(ov)), overhead_s_min=min(ov), overhead_s_max=max(ov),
+                                 steady_s_per_task=float(np.median([r["steady_s_per_task"] for r in rs])), repeats=len(rs)))
         driver = driver_costs(cases, out)
         print(json.dumps(driver), flush=True)
         base = next((r for r in rows if r["config"] == "local-1"), None)
@@ -181,6 +191,7 @@ def main(argv=None):
             r["same_placements_as_local-1"] = bool(base) and identical(out, "local-1", r["config"])
             if base:
                 r["overhead_share_of_geo"] = (r["overhead_s_per_case"] - base["overhead_s_per_case"]) / base["placement_s_mean"]
+        driver["geo_s"] = base["placement_s_mean"] if base else args.geo_s
     finally:
         shutil.rmtree(out, ignore_errors=True)
     load = os.getloadavg()
@@ -196,14 +207,16 @@ def main(argv=None):
               f"{r['cases_per_s_steady']:.2f} | {r['task_s_mean']:.3f} | {1000 * r['overhead_s_per_case']:.0f} | "
               f"{'-' if share is None else f'{100 * share:.1f} %'} | {r['same_placements_as_local-1']} |")
     if over:
-        geo = base["placement_s_mean"] if base else float("nan")
+        geo = base["placement_s_mean"] if base else args.geo_s
         print(f"\nThe executor's own cost per task ({args.sleep:g} s tasks that only sleep; the case shipped as for place, a "
               f"placement-sized result written by the driver); share of a geo placement ({geo:.3f} s, local-1 above):\n")
-        print("| config | workers | chunk | ships the case | steady s / task | overhead / task (ms) | share of a geo placement |")
+        print("| config | workers | chunk | ships the case | steady s / task | overhead / task, median (min - max) of "
+              f"{args.repeat} (ms) | share of a geo placement |")
         print("|---|---|---|---|---|---|---|")
         for r in over:
             print(f"| {r['config']} | {r['workers']} | {r['chunk_size']} | {r['ship_inputs'] and r['config'].startswith('ray')} | "
-                  f"{r['steady_s_per_task']:.3f} | {1000 * r['overhead_s_per_task']:.1f} | {100 * r['overhead_s_per_task'] / geo:.1f} % |")
+                  f"{r['steady_s_per_task']:.3f} | {1000 * r['overhead_s_per_task']:.1f} ({1000 * r['overhead_s_min']:.1f} - "
+                  f"{1000 * r['overhead_s_max']:.1f}) | {100 * r['overhead_s_per_task'] / geo:.1f} % |")
     print(f"\nThe driver alone, per case: packing (reading) a {driver['case_mb_mean']:.2f} MB case "
           f"{1000 * driver['pack_s_per_case']:.1f} ms, an atomic write of a {driver['result_bytes'] // 1000} kB placement "
           f"{1000 * driver['write_s_per_case']:.1f} ms")

@@ -59,14 +59,21 @@ def read_dir(path) -> dict:
     return pack_dir(path).files
 
 
+def _memory_dir() -> str | None:
+    """/dev/shm when it is a writable folder (memory-backed: unpacking a case there takes about 1 ms,
+    on a disk about 18 ms), else None (the default temporary folder)."""
+    shm = "/dev/shm"
+    return shm if os.path.isdir(shm) and os.access(shm, os.W_OK) else None
+
+
 @contextmanager
 def local_dir(source):
     """A readable folder for ``source``: the path itself, or a ``Packed`` folder unpacked into a
-    temporary folder of the same name (removed afterwards)."""
+    temporary folder of the same name in memory where possible (removed afterwards)."""
     if not isinstance(source, Packed):
         yield Path(source)
         return
-    with tempfile.TemporaryDirectory(prefix="gopi_in_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="gopi_in_", dir=_memory_dir()) as tmp:
         d = Path(tmp) / source.name
         for rel, data in source.files.items():
             p = d / rel

@@ -13,6 +13,8 @@ from collections import deque
 
 from .task import LOST, TIMEOUT, Outcome, Task, run_task
 
+READY = "ready"  # a worker's first message: its start-up (spawn, imports) does not count against a task's time
+
 
 def run_inline(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
     """The tasks one after the other in this process (the time limit by SIGALRM); yields outcomes."""
@@ -23,8 +25,10 @@ def run_inline(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
 
 
 def _worker(conn, fn, shared, memory_mb) -> None:
-    """A worker process: runs the tasks it is sent until it gets None. SIGINT is the parent's."""
+    """A worker process: says it is ready (started, the function imported), then runs the tasks it
+    is sent until it gets None. SIGINT is the parent's."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    conn.send(READY)
     while True:
         try:
             task = conn.recv()
@@ -48,7 +52,7 @@ def run_processes(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
         p = ctx.Process(target=_worker, args=(child, fn, shared, cfg.memory_mb), daemon=True)
         p.start()
         child.close()
-        return {"proc": p, "conn": parent, "task": None, "t0": 0.0, "done": 0}
+        return {"proc": p, "conn": parent, "task": None, "t0": 0.0, "done": 0, "ready": False}
 
     def retire(w):
         try:
@@ -61,19 +65,37 @@ def run_processes(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
             w["proc"].join()
 
     todo = deque(tasks)
+    failed_starts: list = []
+
+    def dispatch():
+        for w in pool:
+            if w["ready"] and w["task"] is None and todo and not stop():
+                w["task"], w["t0"] = todo.popleft(), time.perf_counter()
+                w["conn"].send(w["task"])
+
     try:
         for _ in range(min(cfg.workers, len(tasks))):
             pool.append(start())
         while True:
-            for w in pool:
-                if w["task"] is None and todo and not stop():
-                    w["task"], w["t0"] = todo.popleft(), time.perf_counter()
-                    w["conn"].send(w["task"])
+            dispatch()
             busy = [w for w in pool if w["task"] is not None]
-            if not busy:
+            starting = [w for w in pool if not w["ready"]] if todo and not stop() else []
+            if not busy and not starting:
                 return
-            ready = wait([w["conn"] for w in busy] + [w["proc"].sentinel for w in busy], timeout=0.2)
+            ready = wait([w["conn"] for w in busy + starting] + [w["proc"].sentinel for w in busy + starting], timeout=0.2)
+            results = []
             for i, w in enumerate(pool):
+                if not w["ready"]:
+                    if w["conn"] in ready:
+                        try:
+                            w["ready"] = w["conn"].recv() == READY
+                        except (EOFError, OSError):
+                            pass
+                    if not w["ready"] and not w["proc"].is_alive():  # died starting: start another, a few times
+                        w["proc"].join()
+                        failed_starts.append(w["proc"].exitcode)
+                        pool[i] = start()
+                    continue
                 t = w["task"]
                 if t is None:
                     continue
@@ -81,7 +103,7 @@ def run_processes(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
                 failure = None
                 if w["conn"] in ready:
                     try:
-                        out = w["conn"].recv()
+                        results.append(w["conn"].recv())
                     except (EOFError, OSError):
                         w["proc"].join(timeout=5)
                         failure = (LOST, f"the worker process died (exit code {w['proc'].exitcode})")
@@ -91,7 +113,6 @@ def run_processes(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
                         if cfg.tasks_per_worker and w["done"] >= cfg.tasks_per_worker:
                             retire(w)
                             pool[i] = start()
-                        yield out
                         continue
                 elif not w["proc"].is_alive():
                     failure = (LOST, f"the worker process died (exit code {w['proc'].exitcode})")
@@ -101,7 +122,13 @@ def run_processes(fn, tasks: list[Task], cfg, shared=None, stop=lambda: False):
                     w["proc"].kill()
                     w["proc"].join()
                     pool[i] = start()
-                    yield Outcome(t.key, failure[0], error=failure[1], seconds=dt)
+                    results.append(Outcome(t.key, failure[0], error=failure[1], seconds=dt))
+            dispatch()  # the free workers get their next task before the caller handles (writes) these results
+            yield from results
+            if len(failed_starts) > 3 * cfg.workers and not any(w["ready"] for w in pool):
+                err = f"worker processes cannot start (exit codes {sorted(set(failed_starts))})"
+                while todo:
+                    yield Outcome(todo.popleft().key, LOST, error=err)
     finally:
         for w in pool:
             try:
