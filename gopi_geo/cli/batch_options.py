@@ -1,4 +1,4 @@
-"""The executor's options, shared by `place`, `bench make` and `bench compare`: ``--backend
+"""The executor's options, shared by `place`, `bench make`, `bench compare` and `train scorer`: ``--backend
 local|ray``, ``--ray-address``, ``--chunk-size``, ``--shared-fs`` (each command keeps its ``--workers``)."""
 from __future__ import annotations
 

@@ -9,13 +9,15 @@ from pathlib import Path
 
 import click
 
+from .batch_options import executor_config, executor_options
+
 
 @click.group()
 def train():
     """Train the learned models (the candidate scorer); weights go to --out."""
 
 
-def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, workers: int, features=None):
+def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, workers: int, features=None, executor=None):
     """The placer's candidates on the first ``n`` cases (0 = all) of ``split``, from ``cache`` when it
     holds exactly those cases, else collected and written there."""
     from ..io.cases import list_cases
@@ -35,7 +37,7 @@ def _split_candidates(data: Path, split: str, n: int, cache: Path, seed: int, wo
         if len(cached.cases) == len(cases) and cached.X.shape[1] == len(feature_names(features)) \
                 and cached.P.shape[1:] == (features.n_points, features.channels):
             return cached
-    out = collect(cases, seed, features, workers=workers)
+    out = collect(cases, seed, features, workers=workers, executor=executor)
     out.save(cache)
     return out
 
@@ -113,8 +115,9 @@ def _val_options(f):
 @_workers_option
 @_seed_option
 @_plain_yaw_option
+@executor_options
 def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, separate_wide, workers, seed,
-                     plain_yaw_weight):
+                     plain_yaw_weight, **executor):
     """Train the candidate scorer (neural and gradient-boosting) on DATA's train split, early-stopping
     and selecting on its val split; writes scorer.pt, gb_ranker.pkl (each with its .json),
     training_curve.png and report.json to OUT. Use them with `gopi-geo place --weights OUT/scorer.pt`."""
@@ -123,9 +126,10 @@ def train_scorer_cmd(data, out, n_train, n_val, epochs, hidden, wide_context, se
     from ..scorer.features import FeatureConfig
     from ..scorer.train import fit_models
 
+    ecfg = executor_config(workers=workers, memory_mb=None, **executor)  # the candidates are collected on it
     features = FeatureConfig(wide_k=wide_context)
     out.mkdir(parents=True, exist_ok=True)
-    sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers, features)
+    sets = {split: _split_candidates(data, split, n, out / f"candidates_{split}.npz", seed, workers, features, ecfg)
             for split, n in (("train", n_train), ("val", n_val))}
     rep = fit_models(sets["train"], sets["val"], out, epochs, seed, features, plain_yaw_weight=plain_yaw_weight,
                      hidden=hidden, separate_wide=separate_wide)
