@@ -285,5 +285,37 @@ def scale_experiment(data, split: str, methods, out, cfg: ScaleConfig = ScaleCon
     return res
 
 
+def merge(reports, out, plots: bool = True) -> dict:
+    """Merge the results.json of scale runs on the same cases (other methods, other scales) into one
+    report in ``out`` (results.json, table.md, scale.md, scale.png); a (method, case, scale) in several
+    reports is taken from the last."""
+    recs: dict = {}
+    data = split = gen = None
+    for r in reports:
+        p = Path(r) / "results.json" if Path(r).is_dir() else Path(r)
+        if not p.is_file():
+            raise GopiInputError(str(p), "missing: not a `gopi-geo bench scale` report")
+        res = json.loads(p.read_text())
+        g = res["config"]["generator"]
+        if gen is not None and (res["data"], res["split"], g) != (data, split, gen):
+            raise GopiInputError(str(p), f"is {res['data']}/{res['split']} with {g}, not {data}/{split} with {gen}")
+        data, split, gen = res["data"], res["split"], g
+        for x in res["records"]:
+            recs[(x["method"], x["case"], x["scale"])] = x
+    records = sorted(recs.values(), key=lambda x: (x["method"], x["case"], x["scale"]))
+    summary = summarize(records)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    title = f"{Path(data).name}/{split}, {gen}"
+    res = {"data": data, "split": split, "methods": sorted(summary), "merged": [str(r) for r in reports], "summary": summary,
+           "records": records}
+    (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
+    (out / "table.md").write_text(table_md(summary, f"Image metrics at scale 1: {title}"))
+    (out / "scale.md").write_text(scale_md(summary, f"Scale experiment: {title}"))
+    if plots:
+        plot_scale(summary, out / "scale.png")
+    return res
+
+
 __all__ = ["GT", "SCALES", "ScaleConfig", "scale_furniture", "run_case", "run_scale", "summarize", "table_md", "scale_md",
-           "plot_scale", "scale_experiment"]
+           "plot_scale", "scale_experiment", "merge"]

@@ -172,3 +172,17 @@ def scale_cmd(data, split, methods, scales, generator, diffusion_model, out, wor
     click.echo((Path(out) / "table.md").read_text())
     click.echo((Path(out) / "scale.md").read_text())
     click.echo(f"wrote {Path(out) / 'results.json'}, table.md, scale.md" + ("" if no_plots else ", scale.png"))
+
+
+@bench.command("scale-merge")
+@click.argument("reports", nargs=-1, required=True, type=click.Path(path_type=Path, exists=True))
+@click.option("--out", type=click.Path(path_type=Path), required=True, help="Report folder to write.")
+@click.option("--no-plots", is_flag=True, help="Skip scale.png.")
+def scale_merge_cmd(reports, out, no_plots):
+    """Merge `bench scale` REPORTS of the same cases (other methods or scales, e.g. a learned method run
+    with its own --weights) into one table.md, scale.md and scale.png."""
+    from ..bench.scale import merge
+
+    res = merge(reports, out, plots=not no_plots)
+    click.echo((Path(out) / "table.md").read_text())
+    click.echo(f"merged {', '.join(res['methods'])} -> {Path(out) / 'table.md'}")

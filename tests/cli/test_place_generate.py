@@ -64,3 +64,14 @@ def test_bench_truth_and_scale_on_a_small_dataset(tmp_path):
         assert (tmp_path / "rep" / f).is_file()
     r = CliRunner().invoke(main, ["bench", "scale", "--data", str(d), "--methods", "nope", "--out", str(tmp_path / "x")])
     assert r.exit_code == 2 and "method" in r.output
+    # another method run on its own (a learned one with its weights, later) merges into the same table
+    r = CliRunner().invoke(main, ["bench", "scale", "--data", str(d), "--split", "val", "--methods", "geo", "--scales", "1",
+                                  "--out", str(tmp_path / "rep_geo"), "--workers", "0", "--no-plots"])
+    assert r.exit_code == 0, r.output
+    r = CliRunner().invoke(main, ["bench", "scale-merge", str(tmp_path / "rep"), str(tmp_path / "rep_geo"), "--out",
+                                  str(tmp_path / "merged")])
+    assert r.exit_code == 0, r.output
+    m = json.loads((tmp_path / "merged/results.json").read_text())
+    assert sorted(m["summary"]) == ["geo", "gt", "trivial"] and len(m["records"]) == 8 + 2
+    assert m["summary"]["gt"] == s["gt"]  # the merged rows are the runs' own
+    assert "| geo | 2 |" in (tmp_path / "merged/table.md").read_text()
