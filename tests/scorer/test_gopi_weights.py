@@ -119,3 +119,10 @@ def test_refine_method_and_the_api_switch(scene, cube_prior, tiny_weights):
     assert np.array_equal(via.pose.t, pl.pose.t)
     with pytest.raises(GopiInputError, match="refine"):
         gopi_geo.place(scene, cube_prior, method="geo", refine=True)
+
+
+def test_untrained_methods_follow_the_shipped_files(monkeypatch, tmp_path, tiny_weights):
+    monkeypatch.setattr(W, "SHIPPED", tmp_path)
+    assert W.untrained_methods() == set(METHODS) | {"geo+scorer+refine"}
+    (tmp_path / "gopi_dual.pt").write_bytes(tiny_weights[1].read_bytes())
+    assert W.untrained_methods() == {"gopi-single", "vanilla", "regression", "gopi-nofruloss", "gopi-nofrupts"}
