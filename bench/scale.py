@@ -249,13 +249,17 @@ def plot_scale(summary: dict, out, dpi: int = 80) -> Path:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
-    for ax, key, name in ((axes[0], "proj_gen_iou_seg", "Proj-Gen mIoU"), (axes[1], "proj_truth_iou", "projection-vs-truth mIoU")):
+    for ax, key, name in ((axes[0], "proj_gen_iou_seg", "Proj-Gen mIoU (segmented)"),
+                          (axes[1], "proj_truth_iou", "projection-vs-truth mIoU")):
+        lo = 1.0
         for m, by in summary.items():
             sc = sorted(float(s) for s in by)
-            ax.plot(sc, [by[f"{s:g}"][key] if by[f"{s:g}"][key] is not None else np.nan for s in sc], marker="o", label=m)
+            y = [by[f"{s:g}"][key] if by[f"{s:g}"][key] is not None else np.nan for s in sc]
+            lo = min([lo] + [v for v in y if np.isfinite(v)])
+            ax.plot(sc, y, marker="o", label=m)
         ax.set_xlabel("furniture scale")
         ax.set_ylabel(name)
-        ax.set_ylim(0, 1)
+        ax.set_ylim(0 if key == "proj_truth_iou" else max(0.0, lo - 0.05), 1)  # Proj-Gen: zoomed on its range
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.tight_layout()
