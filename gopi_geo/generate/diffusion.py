@@ -63,8 +63,8 @@ def _check(cfg: DiffusionConfig) -> str:
 
 @functools.lru_cache(maxsize=1)
 def load_pipeline(model_dir: str, device: str = "cpu", dtype: str = "float32"):
-    """The inpainting pipeline saved in ``model_dir`` (loaded once per process; no network)."""
-    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    """The inpainting pipeline saved in ``model_dir`` (loaded once per process; ``local_files_only``: no
+    network, whatever the hub settings)."""
     try:
         import torch
         from diffusers import AutoPipelineForInpainting
