@@ -277,15 +277,20 @@ def scale_experiment(data, split: str, methods, out, cfg: ScaleConfig = ScaleCon
     recs = run_scale(data, split, methods, cfg, progress)
     summary = summarize(recs)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    title = f"{Path(data).name}/{split}, {cfg.generator}"
     res = {"data": str(data), "split": split, "methods": list(methods), "config": asdict(cfg), "seconds": round(time.time() - t0, 1),
            "summary": summary, "records": recs}
+    return _write_report(out, res, plots)
+
+
+def _write_report(out: Path, res: dict, plots: bool) -> dict:
+    """Write results.json, table.md, scale.md (and scale.png) of a report ``res`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    title = f"{Path(res['data']).name}/{res['split']}, {res['config']['generator']}"
     (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
-    (out / "table.md").write_text(table_md(summary, f"Image metrics at scale 1: {title}"))
-    (out / "scale.md").write_text(scale_md(summary, f"Scale experiment: {title}"))
+    (out / "table.md").write_text(table_md(res["summary"], f"Image metrics at scale 1: {title}"))
+    (out / "scale.md").write_text(scale_md(res["summary"], f"Scale experiment: {title}"))
     if plots:
-        plot_scale(summary, out / "scale.png")
+        plot_scale(res["summary"], out / "scale.png")
     return res
 
 
@@ -308,17 +313,9 @@ def merge(reports, out, plots: bool = True) -> dict:
             recs[(x["method"], x["case"], x["scale"])] = x
     records = sorted(recs.values(), key=lambda x: (x["method"], x["case"], x["scale"]))
     summary = summarize(records)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    title = f"{Path(data).name}/{split}, {gen}"
-    res = {"data": data, "split": split, "methods": sorted(summary), "merged": [str(r) for r in reports], "summary": summary,
-           "records": records}
-    (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
-    (out / "table.md").write_text(table_md(summary, f"Image metrics at scale 1: {title}"))
-    (out / "scale.md").write_text(scale_md(summary, f"Scale experiment: {title}"))
-    if plots:
-        plot_scale(summary, out / "scale.png")
-    return res
+    res = {"data": data, "split": split, "methods": sorted(summary), "config": {"generator": gen},
+           "merged": [str(r) for r in reports], "summary": summary, "records": records}
+    return _write_report(Path(out), res, plots)
 
 
 __all__ = ["GT", "SCALES", "ScaleConfig", "scale_furniture", "run_case", "run_scale", "summarize", "table_md", "scale_md",
