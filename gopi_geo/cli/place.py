@@ -310,7 +310,7 @@ def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz,
     records: list = [None] * len(jobs)
     todo = []
     for i, job in enumerate(jobs):
-        if resume and is_complete(job[6], method, viz, glb):
+        if resume and is_complete(job[6], method, viz, glb) and (not generator or _generated_complete(job[6])):
             records[i] = _record(job[0], SKIPPED, job[6])
         else:
             todo.append(i)
@@ -361,6 +361,14 @@ def place_cmd(cases, method, out_dir, out, k, seed, weights, mask, workers, viz,
         raise SystemExit(130)
     if n_ok < len(records):
         raise SystemExit(1 if n_ok else 2)
+
+
+def _generated_complete(out_path) -> bool:
+    """--generate with --resume: the picture, its mask and the bundle's JSON are there too."""
+    from ..generate.outputs import generated_paths
+
+    p = generated_paths(out_path)
+    return p["image"].is_file() and p["mask"].is_file() and (p["bundle"] / "bundle.json").is_file()
 
 
 def _main_thread() -> bool:

@@ -29,6 +29,20 @@ def test_place_generate_composite_writes_the_picture_mask_and_bundle(tmp_path):
     assert mask.any() and img.shape == mask.shape + (3,)
 
 
+def test_resume_with_generate_places_the_cases_that_lack_their_picture(tmp_path):
+    d = tmp_path / "out"
+    r = CliRunner().invoke(main, ["place", str(EXAMPLE), "--method", "trivial", "--out-dir", str(d)])
+    assert r.exit_code == 0, r.output
+    r = CliRunner().invoke(main, ["place", str(EXAMPLE), "--method", "trivial", "--out-dir", str(d), "--resume", "--generate",
+                                  "composite"])
+    assert r.exit_code == 0, r.output
+    assert (d / "example_case.generated.png").is_file()  # placed again: it had no picture
+    stamp = (d / "example_case.generated.png").stat().st_mtime_ns
+    r = CliRunner().invoke(main, ["place", str(EXAMPLE), "--method", "trivial", "--out-dir", str(d), "--resume", "--generate",
+                                  "composite"])
+    assert r.exit_code == 0 and (d / "example_case.generated.png").stat().st_mtime_ns == stamp  # complete: skipped
+
+
 def test_place_generate_diffusion_without_a_model_is_an_error_before_placing(tmp_path, monkeypatch):
     monkeypatch.delenv("GOPI_GEO_DIFFUSION_MODEL", raising=False)
     out = tmp_path / "p.json"
