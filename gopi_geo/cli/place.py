@@ -81,11 +81,18 @@ def _record(case_dir, status, out=None, error=None, pl=None, seconds=0.0) -> dic
 
 
 def _remove_stale(out_path: Path, viz: bool, glb: bool) -> None:
-    for p in outputs_of(out_path, True, True):  # whatever an earlier run wrote for this case
+    from ..generate.outputs import generated_paths
+
+    g = generated_paths(out_path)
+    for p in outputs_of(out_path, True, True) + [g["image"], g["mask"]]:  # whatever an earlier run wrote for this case
         try:
             p.unlink()
         except FileNotFoundError:
             pass
+    if g["bundle"].is_dir():
+        import shutil
+
+        shutil.rmtree(g["bundle"], ignore_errors=True)
 
 
 def _rendered(write, suffix: str) -> bytes:

@@ -41,6 +41,16 @@ def test_resume_with_generate_places_the_cases_that_lack_their_picture(tmp_path)
     r = CliRunner().invoke(main, ["place", str(EXAMPLE), "--method", "trivial", "--out-dir", str(d), "--resume", "--generate",
                                   "composite"])
     assert r.exit_code == 0 and (d / "example_case.generated.png").stat().st_mtime_ns == stamp  # complete: skipped
+    # a case that fails on a rerun loses its stale picture and bundle with its placement
+    import shutil
+
+    bad = tmp_path / "example_case"
+    shutil.copytree(EXAMPLE, bad)
+    (bad / "scene" / "camera.json").write_text("{}")
+    r = CliRunner().invoke(main, ["place", str(bad), "--method", "trivial", "--out-dir", str(d), "--generate", "composite"])
+    assert r.exit_code == 2
+    assert not (d / "example_case.generated.png").exists() and not (d / "example_case.bundle").exists()
+    assert (d / "example_case.error.json").is_file()
 
 
 def test_place_generate_diffusion_without_a_model_is_an_error_before_placing(tmp_path, monkeypatch):
