@@ -123,12 +123,15 @@ def bounded(payload, shared):
         time.sleep(x)
     elif kind == "alloc":
         return len(bytearray(int(x * 2**20)))
+    elif kind == "resources":
+        return ray.get_runtime_context().get_assigned_resources()
     return ray.get_runtime_context().get_node_id()
 
 
-def test_ray_tasks_keep_the_time_limit_and_the_memory_bound(local_ray):
+def test_ray_tasks_keep_the_time_limit_and_the_memory_bound_and_declare_their_needs(local_ray):
     cfg = ExecutorConfig(backend="ray", workers=2, timeout_s=1.0, memory_mb=100, chunk_size=1)
-    tasks = [Task("slow", ("sleep", 20)), Task("big", ("alloc", 400)), Task("small", ("alloc", 20)), Task("ok", ("id", 0))]
+    tasks = [Task("slow", ("sleep", 20)), Task("big", ("alloc", 400)), Task("small", ("alloc", 20)), Task("ok", ("id", 0)),
+             Task("needs", ("resources", 0))]
     t0 = time.perf_counter()
     got = {o.key: o for o in execute(bounded, tasks, cfg, progress=False)}
     assert time.perf_counter() - t0 < 15
@@ -136,6 +139,7 @@ def test_ray_tasks_keep_the_time_limit_and_the_memory_bound(local_ray):
     assert got["big"].status == "memory" and got["big"].error.startswith("MemoryError: over the per-task memory bound of 100 MB")
     assert (got["small"].status, got["small"].value) == ("ok", 20 * 2**20)
     assert got["ok"].ok and got["ok"].value == got["ok"].node
+    assert got["needs"].value == {"CPU": 1.0, "memory": 100.0 * 2**20}  # what each task declared to Ray
 
 
 def test_bench_make_and_compare_on_ray_give_what_the_local_backend_gives(tmp_path, local_ray):
