@@ -293,6 +293,10 @@ class CandidateConfig:
     refine_yaw_step: float = float(np.radians(4.0))  # rad, local yaw step
     refine_n_yaw: int = 1  # 2n + 1 local yaws
     seat_bearing_yaws: bool = True  # seats also try the yaw facing the nearest furniture seen
+    # wall-backed furniture also tries the inward normals of seen walls off the room axes (a slanted
+    # or chamfered wall): its own coarse direction, with its own share of refined seeds and checks
+    wall_yaw_walls: int = 2  # at most this many such walls, the largest first (0: off)
+    wall_yaw_min_deg: float = 8.0  # degrees a wall's direction must be off the room axes (mod 90)
     axis_snap: float = float(np.radians(5.0))  # rad, yaws this close to a room axis are set onto it (0: off)
     n_checked: int = 96  # candidates given the full checks (an equal share per coarse yaw direction)
     dedupe_cell: float = 0.02  # m, one checked candidate per cell ...

@@ -10,7 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..categories import is_seat
+from ..categories import is_seat, is_wall_backed
 from ..config import MASK_MODES, PlacerConfig
 from ..errors import GopiInputError
 from ..geometry.bev import furniture_bearing
@@ -20,7 +20,7 @@ from ..geometry.scene import SceneGeometry
 from ..transforms import rotate_xy, wrap_angle
 from .fit import (expected_object_rect, fit_points, inner_sides, mask_log_likelihood, rect_iou, support_heights,
                   visible_rects)
-from .poses import axis_yaws, dedupe, local_grid, snap_to_axes, top_distinct, yaw_bins
+from .poses import axis_yaws, dedupe, direction_bins, local_grid, snap_to_axes, top_distinct, wall_yaws
 from .records import Candidates
 
 # the 12 edges of the frustum volume between z_near and z_far, as corner index pairs: near corners
@@ -80,10 +80,12 @@ def grid_in_polygon(polygon, spacing: float, max_points: int, rng: np.random.Gen
     return P
 
 
-def coarse_poses(geom: SceneGeometry, furn: FurnitureGeometry, config: PlacerConfig, rng, fallbacks: list):
-    """Coarse candidates: a translation grid over the support region times the axis yaws. For a
-    ceiling object under an unseen ceiling, the top height is sampled too. Returns t (N, 3),
-    yaw (N,), free_z (bool: heights were sampled, not taken from a support plane)."""
+def coarse_poses(geom: SceneGeometry, furn: FurnitureGeometry, config: PlacerConfig, rng, fallbacks: list,
+                 extra_yaws: np.ndarray | None = None):
+    """Coarse candidates: a translation grid over the support region times the axis yaws (and
+    ``extra_yaws`` (M,) radians). For a ceiling object under an unseen ceiling, the top height is
+    sampled too. Returns t (N, 3), yaw (N,), free_z (bool: heights were sampled, not taken from a
+    support plane)."""
     cfg = config.candidates
     h = float(furn.bounds[1, 2] - furn.bounds[0, 2])
     radius = 0.5 * float(np.linalg.norm(furn.bounds[1, :2] - furn.bounds[0, :2]))
@@ -103,6 +105,8 @@ def coarse_poses(geom: SceneGeometry, furn: FurnitureGeometry, config: PlacerCon
         z_lo = float(geom.support.floor_z(cam_xy)[0])
         slabs = [(z_lo, z_lo + h)]
     yaws = axis_yaws(geom.room_yaw, cfg.n_between_yaws)
+    if extra_yaws is not None and len(extra_yaws):
+        yaws = np.concatenate([yaws, extra_yaws])
     # the object stands in front of what is seen around M, but may be anywhere nearer than that
     # (a pendant hangs well in front of the walls around it): search from near_min to z_far
     fr = replace(geom.frustum, z_near=min(geom.frustum.z_near, config.scene.frustum.near_min))
@@ -161,7 +165,9 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
         raise GopiInputError("mask", f"must be one of {', '.join(MASK_MODES)}, got {cfg.mask!r}")
     eps = config.checks.zbuffer_eps
     pts = fit_points(furn, cfg.n_fit_points, rng)
-    T, Y, free_z = coarse_poses(geom, furn, config, rng, fallbacks)
+    extra = (wall_yaws(geom.walls, geom.room_yaw, np.radians(cfg.wall_yaw_min_deg), cfg.wall_yaw_walls)
+             if cfg.wall_yaw_walls > 0 and furn.support == "floor" and is_wall_backed(category) else None)
+    T, Y, free_z = coarse_poses(geom, furn, config, rng, fallbacks, extra)
     expected = expected_object_rect(geom.frustum_rect, cfg.mask_padding, cfg.mask_padding_px, geom.camera)
     image = (geom.camera.width, geom.camera.height)
     ious = []  # the fit_iou descriptor of every fitted pose, in the order of the scores
@@ -188,7 +194,7 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
     order = np.argsort(-score, kind="stable")
     # the projection barely tells front from back (a box fits M equally well either way), so keep
     # the best of every coarse yaw direction: the ranking decides between them
-    ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
+    ybin = direction_bins(Y, geom.room_yaw, cfg.n_between_yaws, extra)
     seeds = np.concatenate([top_distinct(order[ybin[order] == b], T, Y, cfg.n_refine,
                                          cfg.coarse_spacing * cfg.seed_min_dist_factor,
                                          np.radians(cfg.seed_min_yaw_deg)) for b in np.unique(ybin)]).astype(np.int64)
@@ -232,7 +238,7 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
             T[moved] = on_support(T[moved])
             score[moved] = fit(T[moved], Y[moved])
             fit_iou[moved] = ious.pop()
-    ybin = yaw_bins(Y, geom.room_yaw, cfg.n_between_yaws)
+    ybin = direction_bins(Y, geom.room_yaw, cfg.n_between_yaws, extra)
     n_dir = 4 * (cfg.n_between_yaws + 1)
     share = -(-cfg.n_checked // n_dir)
     orders = [np.argsort(-score, kind="stable")]

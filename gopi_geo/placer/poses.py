@@ -41,6 +41,28 @@ def yaw_bins(yaw: np.ndarray, room_yaw: float, n_between: int) -> np.ndarray:
     return np.round(wrap_angle(np.asarray(yaw) - room_yaw) / (2 * np.pi / k)).astype(np.int64) % k
 
 
+def wall_yaws(walls: list, room_yaw: float, min_off: float, max_walls: int) -> np.ndarray:
+    """(M,) inward-normal yaws (radians) of up to ``max_walls`` walls (largest first) whose direction
+    is more than ``min_off`` radians off the room axes (modulo pi/2) and off each other's."""
+    out: list = []
+    for w in sorted(walls, key=lambda w: -w.n_inliers):
+        if len(out) >= max_walls:
+            break
+        off = abs(wrap_angle(4.0 * (w.yaw - room_yaw)) / 4.0)
+        if off > min_off and all(abs(wrap_angle(w.yaw - y)) > min_off for y in out):
+            out.append(float(wrap_angle(w.yaw)))
+    return np.array(out, dtype=np.float64)
+
+
+def direction_bins(yaw: np.ndarray, room_yaw: float, n_between: int, extra: np.ndarray | None = None) -> np.ndarray:
+    """Index (N,) of the nearest coarse direction of each yaw: the ``axis_yaws`` (0 .. K-1) and the
+    ``extra`` directions (K, K+1, ...). Without extras, ``yaw_bins``."""
+    if extra is None or not len(extra):
+        return yaw_bins(yaw, room_yaw, n_between)
+    dirs = np.concatenate([axis_yaws(room_yaw, n_between), np.asarray(extra, np.float64)])
+    return np.abs(wrap_angle(np.asarray(yaw)[:, None] - dirs[None, :])).argmin(1).astype(np.int64)
+
+
 def top_distinct(order: np.ndarray, t: np.ndarray, yaw: np.ndarray, k: int, min_dist: float, min_yaw: float) -> list:
     """Greedy non-maximum suppression: up to k indices from ``order`` (best first) whose poses differ
     from every kept one by >= min_dist metres in xy or >= min_yaw radians in yaw."""

@@ -225,3 +225,22 @@ def test_placer_pushes_the_best_fit_out_of_the_wall_behind_it(cabinet):
         assert abs(wrap_angle(pl.pose.yaw - ref.yaw)) < np.radians(5)
     assert backs[0.0] > 3.0  # without the push: into the wall (within the checks' 5 cm tolerance)
     assert backs[0.3] == pytest.approx(3.0 - 0.025, abs=0.005)  # with it: 2.5 cm in front
+
+
+def test_wall_backed_furniture_tries_the_yaw_of_a_slanted_wall(cabinet):
+    from gopi_geo.config import CandidateConfig, PlacerConfig
+
+    # a wall across the room's (+x, +y) corner, 60 degrees off the room axes (a chamfer), the
+    # cabinet backed onto it: its yaw is neither a room axis nor a diagonal
+    a = np.radians(60.0)
+    n = np.array([-np.cos(a), -np.sin(a)])  # the chamfer's face towards the room
+    c = np.array([2.35, 1.75])
+    chamfer = Box(Pose([c[0], c[1], 0.0], a), (0.1, 3.6, 2.7))
+    tc = c + n * (0.05 + SIZE[0] / 2 + 0.01)
+    room, scene, ref = _case(Pose([tc[0], tc[1], 0.0], a + np.pi), boxes=(chamfer,))
+    errs = {}
+    for k in (0, 2):
+        pl = Placer(PlacerConfig(candidates=CandidateConfig(wall_yaw_walls=k))).place(scene, cabinet, seed=0)
+        errs[k] = (np.degrees(abs(wrap_angle(pl.pose.yaw - ref.yaw))), np.linalg.norm(pl.pose.t[:2] - ref.t[:2]))
+    assert errs[2][0] < 3.0 and errs[2][1] < 0.08, errs  # with the wall's yaw: on it, backed onto it
+    assert errs[0][0] > 10.0, errs  # the room axes and diagonals alone miss it
