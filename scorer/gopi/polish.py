@@ -32,11 +32,15 @@ from .weights import network_for
 @dataclass(frozen=True)
 class PolishConfig:
     """How far the refiner polishes: ``steps`` noise-free steps of ``step_t`` / ``step_yaw`` times the
-    predicted increment (decaying as in inference)."""
+    predicted increment (decaying as in inference); ``refine_yaw`` False keeps each pose's yaw (the
+    translation alone is polished); a refined pose that moved more than ``max_move`` metres is
+    rejected (a polish is a small correction)."""
 
     steps: int = 5
     step_t: float = 0.3
     step_yaw: float = 0.3
+    refine_yaw: bool = True
+    max_move: float = float("inf")
 
 
 def level_poses(t: np.ndarray, yaw: np.ndarray, R: np.ndarray, center: np.ndarray):
@@ -58,8 +62,8 @@ def polish(cs, keep: list, arrays: dict, net, cfg: PolishConfig = PolishConfig()
     keep = list(keep)
     t_w, y_w = cs.world_poses()
     starts = np.stack([pose_matrix(t_w[i], float(y_w[i])) for i in keep])
-    infer = replace(variant_config("dual").infer, step_t=cfg.step_t, step_yaw=cfg.step_yaw, raar=False, iterative=True,
-                    stop_count=10 ** 9)
+    infer = replace(variant_config("dual").infer, step_t=cfg.step_t, step_yaw=cfg.step_yaw if cfg.refine_yaw else 0.0,
+                    raar=False, iterative=True, stop_count=10 ** 9)
     r = refine(net, arrays, starts, net.cfg.inputs, infer, seed, max_steps=cfg.steps, noise=False)
     new = [matrix_pose(P) for P in r.poses]
     nt, ny = np.array([p[0] for p in new]), np.array([p[1] for p in new])
@@ -69,13 +73,13 @@ def polish(cs, keep: list, arrays: dict, net, cfg: PolishConfig = PolishConfig()
     idx = np.asarray(keep)
     trial = Candidates(nt, ny, c.fit_iou[idx], c.n_generated, c.free_z, c.mask_fit[idx])
     chk = checks_stage.run_checks(cs.geom, cs.furn, trial, check_config, [])
-    ok = chk.n_failed <= cs.n_failed[idx]
+    moves = np.linalg.norm(nt - c.t[idx], axis=1)
+    ok = (chk.n_failed <= cs.n_failed[idx]) & (moves <= cfg.max_move)
     t_all, y_all = c.t.copy(), c.yaw.copy()
     t_all[idx[ok]], y_all[idx[ok]] = nt[ok], ny[ok]
     cands = replace(c, t=t_all, yaw=y_all)
     all_checks = checks_stage.run_checks(cs.geom, cs.furn, cands, check_config, [])
     desc = replace(cs.desc, n_failed=all_checks.n_failed)
-    moves = np.linalg.norm(nt - c.t[idx], axis=1)
     return replace(cs, candidates=cands, checks=all_checks, desc=desc), ok, moves
 
 

@@ -126,3 +126,28 @@ def test_untrained_methods_follow_the_shipped_files(monkeypatch, tmp_path, tiny_
     assert W.untrained_methods() == set(METHODS) | {"geo+scorer+refine"}
     (tmp_path / "gopi_dual.pt").write_bytes(tiny_weights[1].read_bytes())
     assert W.untrained_methods() == {"gopi-single", "vanilla", "regression", "gopi-nofruloss", "gopi-nofrupts"}
+
+
+def test_polishing_options_cap_the_move_and_keep_the_yaw(scene, cube_prior, tiny_cfg):
+    from gopi_geo.placer import ranking
+    from gopi_geo.scorer.gopi.inputs import case_arrays
+    from gopi_geo.scorer.gopi.polish import PolishConfig, polish
+    from gopi_geo.scorer.methods import _placer
+
+    placer = _placer("geo+scorer", None, None)
+    cs = placer.candidates(scene, cube_prior, 0)
+    keep = ranking.select(cs, placer.rank(cs), 3, placer.config.ranking)
+    arrays = case_arrays(scene, cube_prior, tiny_cfg.inputs, 0)
+
+    class Turn(_Push):  # 5 cm along the object's front and a quarter turn every step
+        def __call__(self, s):
+            out = super().__call__(s)
+            B = s.env_xyz.shape[0]
+            return dict(out, u_theta=torch.tensor([[0.0, 1.0]]).expand(B, 2))
+
+    net = Turn(tiny_cfg, [0.05, 0.0, 0.0])
+    _, ok, moves = polish(cs, keep, arrays, net, PolishConfig(max_move=0.01), 0, placer.config.checks)
+    assert not ok.any() and np.all(moves > 0.01)  # every pose moved more than allowed
+    up, ok, _ = polish(cs, keep, arrays, net, PolishConfig(refine_yaw=False), 0, placer.config.checks)
+    idx = np.array(keep)
+    assert np.allclose(up.yaw[idx], cs.yaw[idx])  # accepted or not, no pose turned
