@@ -13,8 +13,18 @@ interpreter, the imports and the loaded models; workers are forked and, by defau
 run, like one `gopi-geo place` process) and ``rss_delta_mb`` its growth over the RSS measured just
 before loading the case.
 
-Outputs in ``out/``: ``placements/``, ``results.json`` (config, one record per (method, case), summary),
-``table.md`` and the plots (``gopi_geo.bench.plots``).
+Outputs in ``out/``: ``placements/``, ``run.json`` (the settings placements depend on), ``results.json``
+(config, one record per (method, case), summary), ``table.md`` and the plots (``gopi_geo.bench.plots``).
+
+Resume (``compare(..., resume=True)``, ``bench compare --resume``): a (method, case) whose
+``placements/METHOD/CASE.json`` is a whole placement (the driver writes them atomically; a torn or
+invalid file is placed again) is not placed again: its record is rebuilt by the same task from the saved
+placement (the case loaded, the metrics measured against reference.json as in a first run), with
+``resumed`` True and ``latency_s`` / ``peak_rss_mb`` / ``rss_delta_mb`` None (no method ran, so there is
+nothing honest to report; the latency and memory figures of the summary are those of the pairs placed in
+this run, and ``summary[m]["resumed"]`` counts the others). A pair that failed (no placement file) is run
+again. SIGINT: the pairs being placed finish, no new one starts, ``CompareInterrupted`` is raised
+(placements kept, no results.json written).
 """
 from __future__ import annotations
 
@@ -40,6 +50,16 @@ from gopi_geo.types import Placement
 from . import metrics as M
 
 GT = "gt"
+RUN_KEYS = ("data", "split", "seed", "k", "weights", "mask")  # run.json: what a saved placement depends on
+
+
+class CompareInterrupted(Exception):
+    """SIGINT during ``compare``: ``done`` of ``total`` (method, case) pairs finished (their placements
+    are saved); run again with ``resume=True`` to finish."""
+
+    def __init__(self, done: int, total: int):
+        super().__init__(f"interrupted after {done} of {total} (method, case) pairs")
+        self.done, self.total = done, total
 
 
 @dataclass(frozen=True)
@@ -118,14 +138,28 @@ def placement_path(out_dir, method: str, key: str) -> Path:
     return Path(out_dir) / "placements" / method / f"{key}.json"
 
 
-def measure_one(method: str, case_dir, key: str, cfg: CompareConfig) -> tuple[dict, Placement | None]:
+def measure_one(method: str, case_dir, key: str, cfg: CompareConfig, saved: Placement | None = None) -> tuple[dict, Placement | None]:
     """``run_one`` without the writing: the record and the placement (None when it failed). The case
-    is a folder, or a ``Packed`` one (shipped to a worker that shares no file system)."""
+    is a folder, or a ``Packed`` one (shipped to a worker that shares no file system). ``saved``: a
+    placement of an earlier run (resume): the method is not called, the record is rebuilt from it
+    (``resumed`` True, no latency or memory figures)."""
     with local_dir(case_dir) as local:
-        return _measure(method, local, key, cfg)
+        return _measure(method, local, key, cfg, saved)
 
 
-def _measure(method: str, case_dir, key: str, cfg: CompareConfig) -> tuple[dict, Placement | None]:
+def saved_placement(out_dir, method: str, key: str) -> Placement | None:
+    """The placement an earlier run saved for (method, key), or None when there is none or it is not a
+    whole placement (torn, not JSON, no pose): such a pair is placed again on resume."""
+    p = placement_path(out_dir, method, key)
+    if not p.is_file():
+        return None
+    try:
+        return Placement.load(p)
+    except Exception:  # noqa: BLE001  (any unreadable file: place it again)
+        return None
+
+
+def _measure(method: str, case_dir, key: str, cfg: CompareConfig, saved: Placement | None = None) -> tuple[dict, Placement | None]:
     from gopi_geo.io import load_case, load_reference
     from gopi_geo.methods import run_method
 
@@ -138,7 +172,10 @@ def _measure(method: str, case_dir, key: str, cfg: CompareConfig) -> tuple[dict,
         case = load_case(case_dir)
         rec["load_s"] = time.perf_counter() - t0
         rec["category"], rec["support"] = case.furniture.category, case.furniture.support
-        if method == GT:
+        if saved is not None:
+            placement = saved
+            rec["resumed"] = True
+        elif method == GT:
             ref = load_reference(case_dir)
             t0 = time.perf_counter()
             placement = Placement(ref.pose, 1.0, GT)
@@ -168,8 +205,11 @@ def _measure(method: str, case_dir, key: str, cfg: CompareConfig) -> tuple[dict,
     except Exception as exc:  # a crashing method scores a failure on this case
         rec.update(status="error", error=f"{type(exc).__name__}: {exc}", traceback=traceback.format_exc(limit=4))
         placement = None
-    rec["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    rec["rss_delta_mb"] = rec["peak_rss_mb"] - rss0
+    if saved is None:
+        rec["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+        rec["rss_delta_mb"] = rec["peak_rss_mb"] - rss0
+    else:  # no method ran here: no latency or memory of its own
+        rec["peak_rss_mb"] = rec["rss_delta_mb"] = None
     # the reference is read only now, after the method has returned
     try:
         ref = load_reference(case_dir)
@@ -192,8 +232,8 @@ def _task(payload, shared=None) -> tuple[dict, Placement | None]:
 
 def _ship_case(payload) -> tuple:
     """The task as it travels to a Ray worker: its case folder as bytes."""
-    m, case_dir, key, cfg = payload
-    return m, pack_dir(case_dir), key, cfg
+    m, case_dir, key, cfg, saved = payload
+    return m, pack_dir(case_dir), key, cfg, saved
 
 
 def _lost(method: str, key: str, o) -> dict:
@@ -205,10 +245,13 @@ def _lost(method: str, key: str, o) -> dict:
 
 
 # ----------------------------------------------------------------------------- the run
-def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = CompareConfig(), progress: bool = True) -> list[dict]:
+def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = CompareConfig(), progress: bool = True,
+                resume: bool = False, stop=lambda: False) -> list[dict]:
     """Run every method in ``methods`` (names; ``"gt"`` = the reference) on every case of ``split``
     on the executor (``cfg.executor()``); this process writes the placements as they come back.
-    Returns the records (see ``run_one``), ordered by method then case."""
+    ``resume``: pairs with a whole saved placement under ``out`` are rebuilt from it, not placed again.
+    ``stop()`` True: no new pair starts. Returns the records of the finished pairs (see ``run_one``),
+    ordered by method then case."""
     from gopi_geo.methods import get_method
 
     data = Path(data)
@@ -222,18 +265,19 @@ def run_methods(data, split: str, methods, out=None, cfg: CompareConfig = Compar
         if m != GT:
             get_method(m)
     pairs = [(m, c, _case_key(c, data)) for m in methods for c in cases]
-    tasks = [Task(f"{m}/{key}", (m, c, key, cfg)) for m, c, key in pairs]
+    tasks = [Task(f"{m}/{key}", (m, c, key, cfg, saved_placement(out, m, key) if resume and out is not None else None))
+             for m, c, key in pairs]
     by_task = {}
-    for o in execute(_task, tasks, cfg.executor(), progress=progress, desc="compare", unit="case", ship=_ship_case):
+    for o in execute(_task, tasks, cfg.executor(), stop=stop, progress=progress, desc="compare", unit="case", ship=_ship_case):
         m, key = o.key.split("/", 1)
         if o.ok:
             rec, placement = o.value
-            if out is not None and placement is not None:
+            if out is not None and placement is not None and not rec.get("resumed"):
                 placement.save(placement_path(out, m, key))
         else:
             rec = _lost(m, key, o)
         by_task[o.key] = rec
-    return [by_task[t.key] for t in tasks]
+    return [by_task[t.key] for t in tasks if t.key in by_task]
 
 
 # ----------------------------------------------------------------------------- summary
@@ -261,6 +305,7 @@ def summarize(records: list[dict], presets=tuple(M.PRESETS.values())) -> dict:
         recs = [r for r in records if r["method"] == m]
         s = {"n": len(recs), "ok": sum(r["status"] == "ok" for r in recs),
              "error": sum(r["status"] == "error" for r in recs), "timeout": sum(r["status"] == "timeout" for r in recs),
+             "resumed": sum(bool(r.get("resumed")) for r in recs),
              "rates": {th.name: _rates(recs, th) for th in presets},
              "latency_s": {"median": _pct([r.get("latency_s") for r in recs], 50), "p95": _pct([r.get("latency_s") for r in recs], 95)},
              "load_s": {"median": _pct([r.get("load_s") for r in recs], 50)},
@@ -310,6 +355,10 @@ def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
                  f"{_f(s['peak_rss_mb']['max'], 0)} | {_f(s['rss_delta_mb']['max'], 0)} | {s['error']} | {s['timeout']} |")
     L.append("")
     L.append("latency = the method call only; load = reading the case folder; RSS = the worker process (interpreter and imports included).")
+    resumed = {m: s["resumed"] for m, s in summary.items() if s.get("resumed")}
+    if resumed:
+        L.append("resumed (rebuilt from saved placements, no latency or RSS): "
+                 + ", ".join(f"{m} {n} of {summary[m]['n']}" for m, n in resumed.items()) + ".")
     def overall_trans_yawsym(v):
         return f"{_f(v['overall'], 0)} / {_f(v['trans'], 0)} / {_f(v['yaw_sym'], 0)}"
 
@@ -336,14 +385,62 @@ def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
     return "\n".join(L) + "\n"
 
 
+def _run_settings(data, split: str, cfg: CompareConfig) -> dict:
+    """What the saved placements of a report depend on (``RUN_KEYS``): JSON-ready."""
+    return {"data": os.path.abspath(data), "split": split, "seed": cfg.seed, "k": cfg.k,
+            "weights": None if cfg.weights is None else os.path.abspath(cfg.weights), "mask": cfg.mask}
+
+
+def _check_resume(out: Path, settings: dict) -> None:
+    """GopiInputError when ``out`` holds placements made with other settings (``run.json``; a report
+    written before run.json existed: its results.json, if any)."""
+    if (out / "run.json").is_file():
+        old = json.loads((out / "run.json").read_text())
+    elif (out / "results.json").is_file():
+        r = json.loads((out / "results.json").read_text())
+        old = _run_settings(r["data"], r["split"], CompareConfig(**{k: r["config"].get(k) for k in ("seed", "k", "weights", "mask")}))
+    else:
+        return
+    diff = [f"{k}: {old.get(k)!r} then, {settings[k]!r} now" for k in RUN_KEYS if old.get(k) != settings[k]]
+    if diff:
+        raise GopiInputError("--resume", f"{out} was run with other settings ({'; '.join(diff)}): its placements "
+                                         "cannot be reused; use another --out or the same settings")
+
+
 def compare(data, split: str, methods, out, cfg: CompareConfig = CompareConfig(), progress: bool = True,
-            plots: bool = True) -> dict:
-    """Run, score and report: writes out/placements/, out/results.json, out/table.md and the plots.
-    Returns the results dict (config, records, summary)."""
-    out = Path(out)
+            plots: bool = True, resume: bool = False) -> dict:
+    """Run, score and report: writes out/placements/, out/run.json, out/results.json, out/table.md and
+    the plots. ``resume``: reuse the whole placements already under out/placements/ (see the module
+    docstring; GopiInputError when out/ was run with another data, split, seed, k, weights or mask;
+    other methods or case counts are fine: results.json has the ones asked for now). SIGINT (in the main
+    thread): the running pairs finish, then ``CompareInterrupted``. Returns the results dict (config,
+    records, summary)."""
+    from gopi_geo.io.atomic import atomic_write_text
+
+    out, methods = Path(out), list(methods)
+    settings = _run_settings(data, split, cfg)
+    if resume:
+        _check_resume(out, settings)
     out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "run.json", json.dumps(settings, indent=1))
     t0 = time.perf_counter()
-    records = run_methods(data, split, methods, out, cfg, progress)
+    interrupted = []
+
+    def on_sigint(signum, frame):
+        if interrupted:
+            raise KeyboardInterrupt
+        interrupted.append(True)
+
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, on_sigint) if main else None
+    try:
+        records = run_methods(data, split, methods, out, cfg, progress, resume=resume, stop=lambda: bool(interrupted))
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+    total = len(list_cases(Path(data), split)[: cfg.limit]) * len(methods)
+    if len(records) < total:  # stopped by SIGINT before every pair ran
+        raise CompareInterrupted(len(records), total)
     summary = summarize(records)
     results = {"data": str(data), "split": split, "methods": list(methods), "n_cases": len(records) // max(len(methods), 1),
                "config": {**asdict(cfg)}, "thresholds": {k: asdict(v) for k, v in M.PRESETS.items()},

@@ -87,22 +87,32 @@ def show_cmd(case, out, dpi):
               help="Trained ranker weights for the learned methods (env GOPI_GEO_WEIGHTS; default: the shipped ones).")
 @click.option("--limit", default=None, type=int, help="Only the first N cases of the split.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG curves.")
+@click.option("--resume", is_flag=True,
+              help="Reuse the whole placements already under OUT/placements/ (records rebuilt from them, marked resumed); "
+                   "failed or torn pairs run again. Refused when OUT was run with other data, split, seed, k, weights or mask.")
 @executor_options
-def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights, mask, limit, no_plots, **executor):
-    """Run METHODS on every case of SPLIT under DATA; write placements/, results.json, table.md, plots."""
-    from ..bench.compare import CompareConfig, compare
+def compare_cmd(data, split, methods, out, workers, timeout_s, seed, k, weights, mask, limit, no_plots, resume, **executor):
+    """Run METHODS on every case of SPLIT under DATA; write placements/, results.json, table.md, plots.
+
+    Ctrl-C: the pairs being placed finish, then exit 130 (run again with --resume to finish)."""
+    from ..bench.compare import CompareConfig, CompareInterrupted, compare
 
     e = executor_config(workers=max(1, workers), **executor)  # the options' errors (ray missing) before any work
     names = [m.strip() for m in methods.split(",") if m.strip()]
-    res = compare(data, split, names, out, CompareConfig(workers=workers, timeout_s=timeout_s, seed=seed, k=k, weights=weights, mask=mask,
-                                                           limit=limit, backend=e.backend, ray_address=e.ray_address,
-                                                           chunk_size=e.chunk_size, ship_inputs=e.ship_inputs),
-                  plots=not no_plots)
+    try:
+        res = compare(data, split, names, out, CompareConfig(workers=workers, timeout_s=timeout_s, seed=seed, k=k, weights=weights, mask=mask,
+                                                               limit=limit, backend=e.backend, ray_address=e.ray_address,
+                                                               chunk_size=e.chunk_size, ship_inputs=e.ship_inputs),
+                      plots=not no_plots, resume=resume)
+    except CompareInterrupted as exc:
+        click.echo(f"{exc}; placements kept under {Path(out) / 'placements'}: run the same command with --resume to finish", err=True)
+        raise SystemExit(130) from None
     for m, s in res["summary"].items():
         r = s["rates"]["medium"]
         click.echo(f"{m:>12}: Overall {r['overall']:.1f}  Supp {r['support']:.1f}  Coll {r['collision']:.1f}  "
                    f"Frus {r['frustum']:.1f}  Trans {r['trans']:.1f}  Yaw {r['yaw']:.1f}  "
-                   f"({s['error']} errors, {s['timeout']} timeouts of {s['n']})")
+                   f"({s['error']} errors, {s['timeout']} timeouts of {s['n']}"
+                   + (f"; {s['resumed']} resumed" if s.get("resumed") else "") + ")")
     click.echo(f"wrote {Path(out) / 'table.md'}")
 
 

@@ -164,3 +164,11 @@ def test_bench_make_and_compare_on_ray_give_what_the_local_backend_gives(tmp_pat
     for p in (tmp_path / "rl" / "placements").rglob("*.json"):
         q = tmp_path / "rr" / p.relative_to(tmp_path / "rl")
         assert {**json.loads(p.read_text()), "timing_s": 0} == {**json.loads(q.read_text()), "timing_s": 0}
+    # --resume on Ray: the saved placements travel with their tasks; only the missing one is placed again
+    gone = sorted((tmp_path / "rr" / "placements" / "trivial").iterdir())[1]
+    gone.unlink()
+    res = r.invoke(main, cmp + ["--out", str(tmp_path / "rr"), "--backend", "ray", "--chunk-size", "2", "--resume"])
+    assert res.exit_code == 0, res.output
+    c = json.loads((tmp_path / "rr" / "results.json").read_text())["records"]
+    assert [f"{x['method']}/{x['case']}" for x in c if not x.get("resumed")] == [f"trivial/{gone.stem}"]
+    assert [{k: x.get(k) for k in keep} for x in a] == [{k: x.get(k) for k in keep} for x in c]
