@@ -1,9 +1,10 @@
 """The polishing stage "geo+scorer+refine": the geometry-first placer ranked by the learned scorer
-("geo+scorer"), then the GOPI-Dual refiner run for a few steps (no noise, no room-axis alignment)
-from each kept pose (the result and its alternatives), every refined pose re-checked with the same
-geometric checks, and a refined pose kept only if it fails no more checks than the pose it came
-from (a feasible pose stays feasible). The ranking order is the scorer's; the refined poses replace
-their candidates in place.
+("geo+scorer"), then the GOPI-Dual refiner run for a few steps (no noise, no room-axis alignment;
+by default the translation only: ``PolishConfig``) from each kept pose (the result and its
+alternatives), every refined pose re-checked with the same geometric checks, and a refined pose
+kept only if it fails no more checks than the pose it came from (a feasible pose stays feasible)
+and moved at most ``max_move`` (15 cm). The ranking order is the scorer's; the refined poses
+replace their candidates in place.
 
 World z up, metres, radians. ``weights`` is the refiner's (a `gopi-geo train gopi --variant dual`
 file); the scorer is the shipped one.
@@ -39,8 +40,8 @@ class PolishConfig:
     steps: int = 5
     step_t: float = 0.3
     step_yaw: float = 0.3
-    refine_yaw: bool = True
-    max_move: float = float("inf")
+    refine_yaw: bool = False  # chosen on val (docs/gopi.md): the refiner's yaw is worse than the scorer's
+    max_move: float = 0.15  # m, chosen on val: larger corrections were more often wrong than right
 
 
 def level_poses(t: np.ndarray, yaw: np.ndarray, R: np.ndarray, center: np.ndarray):
