@@ -291,13 +291,16 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
 @_n_val_option
 @click.option("--max-minutes", default=None, type=click.FloatRange(0.1), help="stop (with a checkpoint) after this long")
 @_seed_option
-def train_gopi_cmd(variant, data, out, cache_dir, epochs, n_train, n_val, max_minutes, seed):
+@_workers_option
+@executor_options
+def train_gopi_cmd(variant, data, out, cache_dir, epochs, n_train, n_val, max_minutes, seed, workers, **executor):
     """Train a learned-only GOPI variant on DATA's train split (val: its val split); resumable: the same
     command continues from OUT/last.pt. Use the result with `gopi-geo place --method gopi --weights OUT/weights.pt`."""
     _refuse_sealed(data)
     from ..scorer.gopi.train import run_training
 
     out = out or Path("runs/gopi") / variant
+    ecfg = executor_config(workers=workers, memory_mb=None, **executor)  # the input caches are built on it
     rep = run_training(variant, data, out, cache_dir=cache_dir, epochs=epochs, n_train=n_train, n_val=n_val, seed=seed,
-                       max_minutes=max_minutes, log=click.echo)
+                       max_minutes=max_minutes, log=click.echo, executor=ecfg)
     click.echo(f"epoch {rep['epoch']}, best val loss {rep['best_val']:.4f}: {rep['weights']} (checkpoint {rep['checkpoint']})")

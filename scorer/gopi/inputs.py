@@ -173,13 +173,30 @@ def _stack(items: list[dict]) -> dict:
     return out
 
 
-def build_cache(case_dirs, path, cfg: InputConfig = InputConfig(), seed: int = 0, progress: bool = True) -> InputCache:
+def _cache_job(payload, shared=None):
+    """The executor's task: one case folder's ``case_arrays`` and its reference pose / room yaw."""
+    from gopi_geo.executor import local_dir
+    from gopi_geo.io import load_case, load_reference
+
+    d, cfg, seed = payload
+    with local_dir(d) as local:
+        case, ref = load_case(local), load_reference(local)
+        return case_arrays(case.scene, case.furniture, cfg, seed), ref.pose.t, ref.pose.yaw, ref.room_axis_yaw
+
+
+def build_cache(case_dirs, path, cfg: InputConfig = InputConfig(), seed: int = 0, progress: bool = True,
+                executor=None) -> InputCache:
     """Load every case folder of ``case_dirs`` (with its reference.json: training / evaluation only),
     make its ``case_arrays`` (seed ``seed + index``) and save the stacked cache at ``path`` (.npz).
-    Returns the cache. An existing cache at ``path`` made with the same cases and ``cfg`` is reused."""
-    from tqdm import tqdm
+    Each case is a task of the batch executor (``executor``: an ExecutorConfig; default: in this
+    process), the cache in the order of ``case_dirs`` whatever the schedule; a case whose task fails
+    is left out with a warning naming it. Returns the cache. An existing cache at ``path`` made with
+    the same cases and ``cfg`` is reused."""
+    import warnings
+    from dataclasses import replace
 
-    from gopi_geo.io import load_case, load_reference
+    from gopi_geo.config import ExecutorConfig
+    from gopi_geo.executor import Task, execute, pack_dir
 
     case_dirs = [Path(c) for c in case_dirs]
     if not case_dirs:
@@ -193,18 +210,21 @@ def build_cache(case_dirs, path, cfg: InputConfig = InputConfig(), seed: int = 0
                 return old
         except GopiInputError:
             pass
-    items, ref_t, ref_yaw, room = [], [], [], []
-    for i, c in enumerate(tqdm(case_dirs, desc=f"gopi inputs {path.name}", disable=not progress)):
-        case = load_case(c)
-        ref = load_reference(c)
-        items.append(case_arrays(case.scene, case.furniture, cfg, seed + i))
-        ref_t.append(ref.pose.t)
-        ref_yaw.append(ref.pose.yaw)
-        room.append(ref.room_axis_yaw)
-    arrays = _stack(items)
-    arrays["ref_t"] = np.asarray(ref_t, np.float64)
-    arrays["ref_yaw"] = np.asarray(ref_yaw, np.float64)
-    arrays["room_yaw"] = np.asarray(room, np.float64)
-    cache = InputCache(arrays, names, cfg)
+    ecfg = executor if executor is not None else replace(ExecutorConfig(), workers=1, memory_mb=None)
+    tasks = [Task(f"{i}:{c}", (str(c), cfg, seed + i)) for i, c in enumerate(case_dirs)]
+    got = {o.key: o for o in execute(_cache_job, tasks, ecfg, progress=progress, desc=f"gopi inputs {path.name}",
+                                     unit="case", ship=lambda p: (pack_dir(p[0]),) + p[1:])}
+    failed = {t.key: got[t.key].error if t.key in got else "not run" for t in tasks if not (t.key in got and got[t.key].ok)}
+    if failed:
+        warnings.warn(f"{len(failed)} cases left out of the GOPI inputs, their tasks failed: "
+                      + "; ".join(f"{k}: {e}" for k, e in list(failed.items())[:5]), stacklevel=2)
+    kept = [(n, got[t.key].value) for n, t in zip(names, tasks) if t.key not in failed]
+    if not kept:
+        raise GopiInputError("cases", "no usable case to cache")
+    arrays = _stack([v[0] for _, v in kept])
+    arrays["ref_t"] = np.asarray([v[1] for _, v in kept], np.float64)
+    arrays["ref_yaw"] = np.asarray([v[2] for _, v in kept], np.float64)
+    arrays["room_yaw"] = np.asarray([v[3] for _, v in kept], np.float64)
+    cache = InputCache(arrays, [n for n, _ in kept], cfg)
     cache.save(path)
     return cache

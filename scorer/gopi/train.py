@@ -233,10 +233,12 @@ def sized(cfg: GopiConfig, **train_overrides) -> GopiConfig:
 
 
 def run_training(variant: str, data, out, *, cache_dir="runs/gopi", epochs: int | None = None, n_train: int = 0,
-                 n_val: int = 0, seed: int = 0, max_minutes: float | None = None, progress: bool = True, log=print) -> dict:
+                 n_val: int = 0, seed: int = 0, max_minutes: float | None = None, progress: bool = True, log=print,
+                 executor=None) -> dict:
     """`gopi-geo train gopi`: build (or reuse) the input caches of DATA's train and val splits under
-    ``cache_dir``, then ``train`` the variant into ``out`` (resuming from OUT/last.pt). ``n_train`` /
-    ``n_val``: the first cases only (0 = all). One torch thread (the CPU is shared)."""
+    ``cache_dir`` (on the batch executor ``executor``, an ExecutorConfig; default: in this process),
+    then ``train`` the variant into ``out`` (resuming from OUT/last.pt). ``n_train`` / ``n_val``:
+    the first cases only (0 = all). One torch thread (the CPU is shared)."""
     from gopi_geo.io.cases import list_cases
 
     from .config import variant_config
@@ -255,6 +257,6 @@ def run_training(variant: str, data, out, *, cache_dir="runs/gopi", epochs: int 
             raise GopiInputError("data", f"{data} has no cases in its {split} split")
         suffix = f"_{n}" if n else ""
         caches[split] = build_cache(cases, Path(cache_dir) / f"cache_{data.name}_{split}{suffix}.npz", cfg.inputs,
-                                    seed=0, progress=progress)
+                                    seed=0, progress=progress, executor=executor)
     return train(cfg, caches["train"], caches["val"], out, progress=progress,
                  max_seconds=None if max_minutes is None else 60.0 * max_minutes, log=log)

@@ -172,3 +172,20 @@ def test_bench_make_and_compare_on_ray_give_what_the_local_backend_gives(tmp_pat
     c = json.loads((tmp_path / "rr" / "results.json").read_text())["records"]
     assert [f"{x['method']}/{x['case']}" for x in c if not x.get("resumed")] == [f"trivial/{gone.stem}"]
     assert [{k: x.get(k) for k in keep} for x in a] == [{k: x.get(k) for k in keep} for x in c]
+
+
+def test_gopi_input_caches_on_ray_equal_the_local_ones(tmp_path, local_ray):
+    import numpy as np
+
+    from gopi_geo.scorer.gopi.config import InputConfig
+    from gopi_geo.scorer.gopi.inputs import build_cache
+
+    cfg = InputConfig(cache_scene=256, cache_frustum=128, cache_furniture=128, n_scene=96, n_frustum=32,
+                      n_furniture=64, depth_stride=4)
+    cases = sorted((TINY / "train").iterdir())[:3]
+    loc = build_cache(cases, tmp_path / "l.npz", cfg, progress=False)
+    ray_cache = build_cache(cases, tmp_path / "r.npz", cfg, progress=False,
+                            executor=ExecutorConfig(backend="ray", workers=2, chunk_size=1, memory_mb=None))
+    assert loc.cases == ray_cache.cases and sorted(loc.arrays) == sorted(ray_cache.arrays)
+    for k in loc.arrays:
+        np.testing.assert_array_equal(loc.arrays[k], ray_cache.arrays[k])
