@@ -136,6 +136,7 @@ def test_sigint_then_resume_gives_every_pair_once(data, tmp_path, registered, mo
     full_out, out = tmp_path / "full", tmp_path / "rep"
     C.compare(data, "test", ["gt", "sig"], full_out, CFG, progress=False, plots=False)
     CALLS.clear()
+    before = signal.getsignal(signal.SIGINT)  # Python's default, or SIG_IGN under nohup / a background job
     monkeypatch.setenv("GOPI_TEST_SIGINT", "1")
     with pytest.raises(C.CompareInterrupted, match="interrupted after 3 of 6") as exc:
         C.compare(data, "test", ["sig", "gt"], out, CFG, progress=False, plots=False)
@@ -143,7 +144,7 @@ def test_sigint_then_resume_gives_every_pair_once(data, tmp_path, registered, mo
     assert (exc.value.done, exc.value.total) == (3, 6) and CALLS == ["sig"] * 3
     assert sorted(q.name for q in (out / "placements" / "sig").iterdir()) == [f"{k}.json" for k in KEYS]
     assert not (out / "placements" / "gt").exists() and not (out / "results.json").exists()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler restored
+    assert signal.getsignal(signal.SIGINT) == before  # the handler restored
     CALLS.clear()
     res = C.compare(data, "test", ["gt", "sig"], out, CFG, progress=False, plots=False, resume=True)
     assert CALLS == [] and _resumed(res) == {f"sig/{k}" for k in KEYS}
