@@ -148,9 +148,24 @@ def check_furniture(furniture, config: ValidationConfig = DEFAULT) -> list[str]:
     return warnings
 
 
+def _memo(obj, attr: str, fn) -> list[str]:
+    """``fn()``'s warnings, kept on the (frozen, read-only) input ``obj`` under ``attr`` so that the
+    registry and the placer it calls check an input once (an error is raised every time)."""
+    got = getattr(obj, "__dict__", {}).get(attr)
+    if got is None:
+        got = tuple(fn())
+        if hasattr(obj, "__dict__"):
+            object.__setattr__(obj, attr, got)
+    return list(got)
+
+
 def check_inputs(scene, furniture, config: ValidationConfig = DEFAULT) -> list[str]:
-    """Every check of a scene and a furniture (errors raised, warnings returned)."""
-    return check_scene(scene, config) + check_furniture(furniture, config)
+    """Every check of a scene and a furniture (errors raised, warnings returned). With the default
+    configuration the warnings are computed once per input object (about 10 ms at 640x480)."""
+    if config is not DEFAULT:
+        return check_scene(scene, config) + check_furniture(furniture, config)
+    return (_memo(scene, "_gopi_validation", lambda: check_scene(scene, config))
+            + _memo(furniture, "_gopi_validation", lambda: check_furniture(furniture, config)))
 
 
 # fallbacks of the scene analysis after which a placement cannot be trusted, per support: the plane

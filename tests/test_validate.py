@@ -200,3 +200,19 @@ def test_a_floor_not_in_view_is_never_feasible_even_for_a_direct_placer_call(sce
         assert pl.fallbacks[0] == "floor:lowest_points" and pl.warnings == want and not pl.feasible
     ok = Placer().place(scene, cube_prior)  # the same direct call with the floor in view: trusted
     assert ok.warnings == [] and "floor:lowest_points" not in ok.fallbacks
+
+
+def test_an_input_is_checked_once_for_the_registry_and_its_placer(scene, cube_prior, monkeypatch):
+    import gopi_geo.validate as V
+
+    calls = []
+    real = V.check_scene
+    monkeypatch.setattr(V, "check_scene", lambda s, c=V.DEFAULT: calls.append(1) or real(s, c))
+    fresh = SceneObservation(scene.rgb, scene.depth, scene.mask, scene.camera)
+    run_method("geo", fresh, cube_prior, seed=0)  # run_method and Placer.place both ask
+    assert len(calls) == 1
+    rolled = SceneObservation(scene.rgb, scene.depth, scene.mask, _rolled(scene.camera, 90))
+    a = V.check_inputs(rolled, cube_prior)
+    assert V.check_inputs(rolled, cube_prior) == a and len(calls) == 2 and a[0].startswith("camera.")
+    V.check_inputs(rolled, cube_prior, V.ValidationConfig(max_roll_deg=120.0))  # another config: checked again
+    assert len(calls) == 3
