@@ -61,21 +61,30 @@ class Placer:
         """(N,) ranking scores, higher is better: the heuristic, or the ranker's."""
         return ranking.rank(cs, self.config.ranking.weights, self.ranker)
 
+    def ranked(self, scene: SceneObservation, furniture: FurniturePrior, k: int | None, seed: int, timings: dict):
+        """Every stage up to the selection: (CandidateSet, scores (N,), the kept indices: the best and
+        ``k`` distinct alternatives, default ``config.ranking.k``). ``timings`` receives seconds per
+        stage, "rank" included."""
+        k = self.config.ranking.k if k is None else _check_k(k)
+        cs = self.candidates(scene, furniture, seed, timings)
+        t1 = time.perf_counter()
+        score = self.rank(cs)
+        keep = ranking.select(cs, score, k, self.config.ranking)
+        timings["rank"] = time.perf_counter() - t1
+        return cs, score, keep
+
     def place(self, scene: SceneObservation, furniture: FurniturePrior, k: int | None = None, seed: int = 0) -> Placement:
         """Place ``furniture`` in ``scene``: the best pose, its checks and ``k`` distinct alternatives
         (default ``config.ranking.k``). Never raises for an impossible request: if no candidate
         passes every check, the least violating is returned with ``feasible=False``."""
-        k = self.config.ranking.k if k is None else _check_k(k)
+        if k is not None:
+            _check_k(k)
         _check_inputs(scene, furniture)
         # the same plausibility checks as the method registry, so that a direct caller gets them too
         warns = check_inputs(scene, furniture)
         tm: dict = {}
         t0 = time.perf_counter()
-        cs = self.candidates(scene, furniture, seed, tm)
-        t1 = time.perf_counter()
-        score = self.rank(cs)
-        keep = ranking.select(cs, score, k, self.config.ranking)
-        tm["rank"] = time.perf_counter() - t1
+        cs, score, keep = self.ranked(scene, furniture, k, seed, tm)
         tm["total"] = time.perf_counter() - t0
         out = report.make_placement(cs, score, keep, self.method, tm)
         return finish_placement(out, warns, self.config.scene.support, furniture.support)

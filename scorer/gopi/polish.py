@@ -18,7 +18,7 @@ import numpy as np
 
 from gopi_geo.config import PlacerConfig
 from gopi_geo.placer import checks as checks_stage
-from gopi_geo.placer import ranking, report
+from gopi_geo.placer import report
 from gopi_geo.types import FurniturePrior, Placement, SceneObservation
 from gopi_geo.validate import check_inputs, finish_placement
 
@@ -94,15 +94,10 @@ def geo_scorer_refine(scene: SceneObservation, furniture: FurniturePrior, *, see
     placer = _placer("geo+scorer", None, config)
     cfg = placer.config
     check_k(k)
-    k = cfg.ranking.k if k is None else int(k)
     warns = check_inputs(scene, furniture)
     tm: dict = {}
     t0 = time.perf_counter()
-    cs = placer.candidates(scene, furniture, seed, tm)
-    t1 = time.perf_counter()
-    score = placer.rank(cs)
-    keep = ranking.select(cs, score, k, cfg.ranking)
-    tm["rank"] = time.perf_counter() - t1
+    cs, score, keep = placer.ranked(scene, furniture, k, seed, tm)
     t2 = time.perf_counter()
     arrays = case_arrays(scene, furniture, net.cfg.inputs, seed)
     cs2, ok, moves = polish(cs, keep, arrays, net, polish_config, seed, cfg.checks)
