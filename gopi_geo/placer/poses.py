@@ -29,9 +29,15 @@ def local_grid(t: np.ndarray, yaw: np.ndarray, step: float, n: int, yaw_step: fl
     return T, Y, parent
 
 
+def axis_offset(yaw, room_yaw: float):
+    """Signed offset (radians, same shape as ``yaw``) of each yaw from the nearest room axis
+    (room_yaw + k pi/2), in [-pi/4, pi/4)."""
+    return wrap_angle(4.0 * (np.asarray(yaw, float) - room_yaw)) / 4.0
+
+
 def snap_to_axes(yaw: np.ndarray, room_yaw: float, tol: float) -> np.ndarray:
     """Yaws (N,) within ``tol`` radians of a room axis (room_yaw + k pi/2) set exactly to it."""
-    d = wrap_angle(4.0 * (np.asarray(yaw, float) - room_yaw)) / 4.0  # signed offset from the nearest axis
+    d = axis_offset(yaw, room_yaw)
     return np.where(np.abs(d) < tol, yaw - d, yaw)
 
 
@@ -48,8 +54,7 @@ def wall_yaws(walls: list, room_yaw: float, min_off: float, max_walls: int) -> n
     for w in sorted(walls, key=lambda w: -w.n_inliers):
         if len(out) >= max_walls:
             break
-        off = abs(wrap_angle(4.0 * (w.yaw - room_yaw)) / 4.0)
-        if off > min_off and all(abs(wrap_angle(w.yaw - y)) > min_off for y in out):
+        if abs(float(axis_offset(w.yaw, room_yaw))) > min_off and all(abs(wrap_angle(w.yaw - y)) > min_off for y in out):
             out.append(float(wrap_angle(w.yaw)))
     return np.array(out, dtype=np.float64)
 
