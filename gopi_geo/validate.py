@@ -12,6 +12,7 @@ config, errors and categories (the types import it).
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 
@@ -148,14 +149,20 @@ def check_furniture(furniture, config: ValidationConfig = DEFAULT) -> list[str]:
     return warnings
 
 
-def _memo(obj, attr: str, fn) -> list[str]:
-    """``fn()``'s warnings, kept on the (frozen, read-only) input ``obj`` under ``attr`` so that the
-    registry and the placer it calls check an input once (an error is raised every time)."""
-    got = getattr(obj, "__dict__", {}).get(attr)
+# warnings of the (frozen, read-only) inputs already checked with the default configuration, while
+# they live, so that the registry and the placer it calls check an input once; the caller's objects
+# are not touched (an error is raised every time: it is never stored)
+_CHECKED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _memo(obj, fn) -> list[str]:
+    """``fn()``'s warnings for the input ``obj``, computed once while ``obj`` lives."""
+    try:
+        got = _CHECKED.get(obj)
+    except TypeError:  # not weak-referenceable: no memo
+        return list(fn())
     if got is None:
-        got = tuple(fn())
-        if hasattr(obj, "__dict__"):
-            object.__setattr__(obj, attr, got)
+        got = _CHECKED[obj] = tuple(fn())
     return list(got)
 
 
@@ -164,8 +171,7 @@ def check_inputs(scene, furniture, config: ValidationConfig = DEFAULT) -> list[s
     configuration the warnings are computed once per input object (about 10 ms at 640x480)."""
     if config is not DEFAULT:
         return check_scene(scene, config) + check_furniture(furniture, config)
-    return (_memo(scene, "_gopi_validation", lambda: check_scene(scene, config))
-            + _memo(furniture, "_gopi_validation", lambda: check_furniture(furniture, config)))
+    return _memo(scene, lambda: check_scene(scene, config)) + _memo(furniture, lambda: check_furniture(furniture, config))
 
 
 # fallbacks of the scene analysis after which a placement cannot be trusted, per support: the plane
