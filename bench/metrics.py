@@ -22,7 +22,7 @@ from scipy import ndimage
 
 from gopi_geo.categories import symmetry_order, yaw_error  # noqa: F401  (the metrics' yaw error, re-exported)
 from gopi_geo.errors import GopiInputError
-from gopi_geo.types import FurniturePrior, Placement, Pose, SceneObservation, rot_z
+from gopi_geo.types import FurniturePrior, Pose, SceneObservation, as_pose, rot_z
 
 
 # ----------------------------------------------------------------------------- configuration
@@ -89,12 +89,6 @@ def orientation_kind(category: str, free_orientation: bool | None) -> str:
 
 
 # ----------------------------------------------------------------------------- helpers
-def _as_pose(p) -> Pose:
-    if isinstance(p, Placement):
-        return p.pose
-    if isinstance(p, Pose):
-        return p
-    raise GopiInputError("pose", f"expected a Pose or a Placement, got {type(p).__name__}")
 
 
 def object_points(furniture: FurniturePrior, max_points: int = 40_000) -> np.ndarray:
@@ -242,7 +236,7 @@ def measure(pose, case, ref, cfg: MetricConfig = MetricConfig()) -> dict:
     frus_r, vis_px, hole_px, R_pred, trans_err (m, 3D distance of the object origins), yaw_err_deg (plain),
     yaw_err_sym_deg (modulo the category's symmetry), ff_pen (m), ff_frac, ff_with.
     """
-    pose = _as_pose(pose)
+    pose = as_pose(pose, "pose")
     f = case.furniture
     pts = pose.transform(object_points(f, cfg.max_points))
     m = {"support": f.support, "category": f.category, "e_z": support_error(pose, ref.pose)}

@@ -375,6 +375,15 @@ class Placement:
         return cls.from_json(read_json(path))
 
 
+def as_pose(p, field: str = "placement") -> Pose:
+    """The Pose of a Placement, or the Pose itself; GopiInputError naming ``field`` for anything else."""
+    if isinstance(p, Placement):
+        return p.pose
+    if isinstance(p, Pose):
+        return p
+    raise GopiInputError(field, f"expected a Placement or a Pose, got {type(p).__name__}")
+
+
 def _jsonable(x):
     """Recursively convert NumPy scalars/arrays and dataclasses to JSON-ready Python values."""
     if isinstance(x, dict):

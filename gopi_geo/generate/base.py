@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 
 from ..errors import GopiInputError
-from ..types import Placement, Pose
+from ..types import Pose, as_pose
 from .bundle import ConditioningBundle
 
 Generator = Callable[..., "GeneratedImage"]
@@ -43,11 +43,7 @@ class GeneratedImage:
 
 def pose_of(placement) -> Pose:
     """The Pose of a Placement, or the Pose itself."""
-    if isinstance(placement, Placement):
-        return placement.pose
-    if isinstance(placement, Pose):
-        return placement
-    raise GopiInputError("placement", f"expected a Placement or a Pose, got {type(placement).__name__}")
+    return as_pose(placement, "placement")
 
 
 _EXTRA: dict[str, Generator] = {}  # generators registered at run time (register_generator)
