@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from gopi_geo.errors import GopiInputError
+from gopi_geo.viz import save_figure
 from gopi_geo.io.cases import list_cases
 from gopi_geo.types import Camera, FurniturePrior, FurnitureView, Placement
 
@@ -262,12 +263,7 @@ def plot_scale(summary: dict, out, dpi: int = 80) -> Path:
         ax.set_ylim(0 if key == "proj_truth_iou" else max(0.0, lo - 0.05), 1)  # Proj-Gen: zoomed on its range
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    p = Path(out)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=dpi)
-    plt.close(fig)
-    return p
+    return save_figure(fig, out, dpi)
 
 
 def scale_experiment(data, split: str, methods, out, cfg: ScaleConfig = ScaleConfig(), progress: bool = True,

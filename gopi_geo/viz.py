@@ -20,7 +20,7 @@ def _plt():
     return plt
 
 
-def _save(fig, path, dpi: int) -> Path:
+def save_figure(fig, path, dpi: int) -> Path:
     """Lay out, write and close a figure; returns the path."""
     import matplotlib.pyplot as plt
 
@@ -68,7 +68,7 @@ def plot_case(case, path, dpi: int = 100) -> Path:
         ax.set_aspect("equal")
     for ax in axs[:3]:
         ax.axis("off")
-    return _save(fig, path, dpi)
+    return save_figure(fig, path, dpi)
 
 
 def _footprint(pose, bounds) -> np.ndarray:
@@ -143,4 +143,4 @@ def plot_placement(scene, furniture, placement, path, dpi: int = 100) -> Path:
     ax.set_title("top view: observed points (darker = higher), walls (red), frustum (orange),\nalternatives (blue)",
                  fontsize=10)
     ax.legend(loc="lower right", fontsize=8)
-    return _save(fig, path, dpi)
+    return save_figure(fig, path, dpi)
