@@ -279,8 +279,8 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
 
 @train.command("gopi")
 @click.option("--variant", default="dual", show_default=True,
-              type=click.Choice(["dual", "single", "vanilla", "regression", "nofruloss", "nofrupts"]),
-              help="the learned-only GOPI variant (docs/gopi.md)")
+              type=click.Choice(["dual", "single", "vanilla", "regression", "nofruloss", "nofrupts", "polish"]),
+              help="the learned-only GOPI variant, or polish: the polishing stage's refiner (docs/gopi.md)")
 @_data_option
 @click.option("--out", default=None, type=click.Path(path_type=Path, file_okay=False),
               help="checkpoints, weights.pt, curves [default: runs/gopi/VARIANT]")
@@ -290,10 +290,12 @@ def train_ensemble_cmd(members, data, out, n_val, workers, seed, plain_yaw_weigh
 @click.option("--n-train", default=0, show_default=True, type=click.IntRange(0), help="train cases to use (0 = all)")
 @_n_val_option
 @click.option("--max-minutes", default=None, type=click.FloatRange(0.1), help="stop (with a checkpoint) after this long")
+@click.option("--init", default=None, type=click.Path(path_type=Path, dir_okay=False),
+              help="start from these weights (a fine-tune; polish: the dual weights)")
 @_seed_option
 @_workers_option
 @executor_options
-def train_gopi_cmd(variant, data, out, cache_dir, epochs, n_train, n_val, max_minutes, seed, workers, **executor):
+def train_gopi_cmd(variant, data, out, cache_dir, epochs, n_train, n_val, max_minutes, init, seed, workers, **executor):
     """Train a learned-only GOPI variant on DATA's train split (val: its val split); resumable: the same
     command continues from OUT/last.pt. Use the result with `gopi-geo place --method gopi --weights OUT/weights.pt`."""
     _refuse_sealed(data)
@@ -302,5 +304,5 @@ def train_gopi_cmd(variant, data, out, cache_dir, epochs, n_train, n_val, max_mi
     out = out or Path("runs/gopi") / variant
     ecfg = executor_config(workers=workers, memory_mb=None, **executor)  # the input caches are built on it
     rep = run_training(variant, data, out, cache_dir=cache_dir, epochs=epochs, n_train=n_train, n_val=n_val, seed=seed,
-                       max_minutes=max_minutes, log=click.echo, executor=ecfg)
+                       max_minutes=max_minutes, log=click.echo, executor=ecfg, init=init)
     click.echo(f"epoch {rep['epoch']}, best val loss {rep['best_val']:.4f}: {rep['weights']} (checkpoint {rep['checkpoint']})")

@@ -147,7 +147,13 @@ VARIANTS: dict[str, GopiConfig] = {
                           infer=replace(_BASE.infer, iterative=False, raar=False)),
     "nofruloss": replace(_BASE, name="nofruloss", loss=replace(_BASE.loss, w_fru=0.0)),
     "nofrupts": replace(_BASE, name="nofrupts", inputs=replace(_BASE.inputs, n_frustum=0)),
+    # the polishing stage's refiner: GOPI-Dual fine-tuned (``--init`` the dual weights) on states a
+    # geometry-first pose is in, a decimetre and a few degrees off, not the paper's 0.5 m / 60 degrees
+    "polish": replace(_BASE, name="polish", perturb=replace(_BASE.perturb, sigma_t=0.1, sigma_yaw_deg=10.0),
+                      train=replace(_BASE.train, epochs=4, lr=3e-4, warmup_steps=50)),
 }
+# the variant whose weights the polishing stage ("geo+scorer+refine") loads
+POLISH_VARIANT = "polish"
 # registered method name -> (trained variant whose weights it loads, inference switches)
 METHODS: dict[str, tuple[str, dict]] = {
     "gopi": ("dual", {}),

@@ -1,13 +1,14 @@
 """The polishing stage "geo+scorer+refine": the geometry-first placer ranked by the learned scorer
-("geo+scorer"), then the GOPI-Dual refiner run for a few steps (no noise, no room-axis alignment;
+("geo+scorer"), then the GOPI refiner (the "polish" variant: GOPI-Dual fine-tuned on poses 0.1 m /
+10 degrees off) run for a few steps (no noise, no room-axis alignment;
 by default the translation only: ``PolishConfig``) from each kept pose (the result and its
 alternatives), every refined pose re-checked with the same geometric checks, and a refined pose
 kept only if it fails no more checks than the pose it came from (a feasible pose stays feasible)
 and moved at most ``max_move`` (15 cm). The ranking order is the scorer's; the refined poses
 replace their candidates in place.
 
-World z up, metres, radians. ``weights`` is the refiner's (a `gopi-geo train gopi --variant dual`
-file); the scorer is the shipped one.
+World z up, metres, radians. ``weights`` is the refiner's (a `gopi-geo train gopi --variant polish`
+or ``--variant dual`` file); the scorer is the shipped one.
 """
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from gopi_geo.placer import report
 from gopi_geo.types import FurniturePrior, Placement, SceneObservation
 from gopi_geo.validate import check_inputs, finish_placement
 
-from .config import variant_config
+from .config import POLISH_VARIANT, variant_config
 from .infer import refine
 from .inputs import case_arrays
 from .methods import check_k
@@ -87,10 +88,11 @@ def polish(cs, keep: list, arrays: dict, net, cfg: PolishConfig = PolishConfig()
 def geo_scorer_refine(scene: SceneObservation, furniture: FurniturePrior, *, seed: int = 0, k: int | None = None,
                       config: PlacerConfig | None = None, weights=None,
                       polish_config: PolishConfig = PolishConfig()) -> Placement:
-    """"geo+scorer" polished by the GOPI-Dual refiner (module docstring); ``weights`` the refiner's."""
+    """"geo+scorer" polished by the GOPI refiner (module docstring); ``weights`` the refiner's (default: the
+    shipped "polish" variant, GOPI-Dual fine-tuned on small perturbations)."""
     from ..methods import _placer
 
-    net = network_for("dual", weights)  # first: a missing refiner is an error before any work
+    net = network_for(POLISH_VARIANT, weights)  # first: a missing refiner is an error before any work
     placer = _placer("geo+scorer", None, config)
     cfg = placer.config
     check_k(k)

@@ -135,11 +135,25 @@ def _atomic_save(obj, path: Path) -> None:
     tmp.replace(path)
 
 
+def init_network(net: GopiNet, init) -> None:
+    """Start ``net`` from the weights file ``init`` (a fine-tune); its network and inputs must be
+    ``net``'s (a GopiInputError otherwise)."""
+    from .weights import load_weights
+
+    src = load_weights(init)
+    for part in ("net", "inputs"):
+        if getattr(src.cfg, part) != getattr(net.cfg, part):
+            raise GopiInputError("init", f"{init} has another {part} configuration than the variant {net.cfg.name!r}")
+    net.load_state_dict(src.state_dict())
+
+
 def train(cfg: GopiConfig, train_cache: InputCache, val_cache: InputCache, out, *, acc_every: int = 3,
-          n_acc: int = 60, progress: bool = True, max_seconds: float | None = None, log=print, plot: bool = True) -> dict:
+          n_acc: int = 60, progress: bool = True, max_seconds: float | None = None, log=print, plot: bool = True,
+          init=None) -> dict:
     """Train (or resume from OUT/last.pt) ``cfg``'s network; see the module docstring for the files.
     ``max_seconds`` stops (after a checkpoint) when reached; the same call resumes; ``plot`` False
-    skips training_curve.png. Returns the history and where things are."""
+    skips training_curve.png; ``init`` a weights file to start from (ignored when resuming: the
+    checkpoint has it). Returns the history and where things are."""
     from tqdm import tqdm
 
     out = Path(out)
@@ -162,6 +176,9 @@ def train(cfg: GopiConfig, train_cache: InputCache, val_cache: InputCache, out, 
         opt.load_state_dict(st["opt"])
         epoch, pos, history, best = st["epoch"], st["pos"], st["history"], st["best"]
         log(f"resumed from {ckpt}: epoch {epoch}, update {pos}/{per_epoch}")
+    elif init is not None:
+        init_network(net, init)
+        log(f"starting from {init}")
     log(f"{cfg.name}: {n_parameters(net)} parameters, {len(train_cache)} train / {len(val_cache)} val cases, "
         f"{per_epoch} updates of {tc.batch}x{tc.accum} per epoch, {tc.epochs} epochs")
     t_start = last_ckpt = time.perf_counter()
@@ -216,7 +233,8 @@ def train(cfg: GopiConfig, train_cache: InputCache, val_cache: InputCache, out, 
         if rec["val"]["total"] < best:
             best = rec["val"]["total"]
             save_weights(net, out / "weights.pt", {"epoch": epoch, "val": rec["val"], "acc": rec.get("acc"),
-                                                   "train_cases": len(train_cache)})
+                                                   "train_cases": len(train_cache),
+                                                   **({"init": str(init)} if init is not None else {})})
         save_ckpt()
         last_ckpt = time.perf_counter()
         (out / "history.json").write_text(json.dumps(history, indent=1))
@@ -234,11 +252,12 @@ def sized(cfg: GopiConfig, **train_overrides) -> GopiConfig:
 
 def run_training(variant: str, data, out, *, cache_dir="runs/gopi", epochs: int | None = None, n_train: int = 0,
                  n_val: int = 0, seed: int = 0, max_minutes: float | None = None, progress: bool = True, log=print,
-                 executor=None) -> dict:
+                 executor=None, init=None) -> dict:
     """`gopi-geo train gopi`: build (or reuse) the input caches of DATA's train and val splits under
     ``cache_dir`` (on the batch executor ``executor``, an ExecutorConfig; default: in this process),
     then ``train`` the variant into ``out`` (resuming from OUT/last.pt). ``n_train`` / ``n_val``:
-    the first cases only (0 = all). One torch thread (the CPU is shared)."""
+    the first cases only (0 = all); ``init`` a weights file to fine-tune from. One torch thread (the
+    CPU is shared)."""
     from gopi_geo.io.cases import list_cases
 
     from .config import variant_config
@@ -259,4 +278,4 @@ def run_training(variant: str, data, out, *, cache_dir="runs/gopi", epochs: int 
         caches[split] = build_cache(cases, Path(cache_dir) / f"cache_{data.name}_{split}{suffix}.npz", cfg.inputs,
                                     seed=0, progress=progress, executor=executor)
     return train(cfg, caches["train"], caches["val"], out, progress=progress,
-                 max_seconds=None if max_minutes is None else 60.0 * max_minutes, log=log)
+                 max_seconds=None if max_minutes is None else 60.0 * max_minutes, log=log, init=init)

@@ -75,8 +75,9 @@ def network_for(variant: str, weights=None) -> GopiNet:
 def untrained_methods() -> set[str]:
     """The registered GOPI methods (and "geo+scorer+refine") whose variant has no shipped weights:
     they raise a GopiInputError unless given ``weights``."""
-    from .config import METHODS
+    from .config import METHODS, POLISH_VARIANT
 
-    missing = {v for v in {v for v, _ in METHODS.values()} if not shipped_path(v).is_file()}
+    variants = {v for v, _ in METHODS.values()} | {POLISH_VARIANT}
+    missing = {v for v in variants if not shipped_path(v).is_file()}
     out = {m for m, (v, _) in METHODS.items() if v in missing}
-    return out | ({"geo+scorer+refine"} if "dual" in missing else set())
+    return out | ({"geo+scorer+refine"} if POLISH_VARIANT in missing else set())

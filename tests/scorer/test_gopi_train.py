@@ -88,3 +88,30 @@ def test_an_interrupted_run_resumes_to_the_weights_of_an_uninterrupted_one(tiny_
     assert (tmp_path / "b" / "weights.pt").is_file() and len(rest["history"]) == 2
     plot_history(rest["history"], tmp_path / "curve.png")
     assert (tmp_path / "curve.png").stat().st_size > 1000
+
+
+def test_a_fine_tune_starts_from_the_given_weights_and_refuses_another_network(tiny_cache, tiny_cfg, tmp_path):
+    from gopi_geo.errors import GopiInputError
+    from gopi_geo.scorer.gopi.train import init_network
+    from gopi_geo.scorer.gopi.weights import save_weights
+
+    torch.manual_seed(5)
+    src = GopiNet(tiny_cfg)
+    save_weights(src, tmp_path / "src.pt")
+    # the polishing refiner's configuration differs in perturbation and schedule, not in the network
+    fine = replace(tiny_cfg, name="polish", perturb=replace(tiny_cfg.perturb, sigma_t=0.1, sigma_yaw_deg=10.0))
+    torch.manual_seed(6)
+    net = GopiNet(fine)
+    init_network(net, tmp_path / "src.pt")
+    a, b = src.state_dict(), net.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    # training from it: the first epoch starts at the source weights (zero updates = the same network)
+    two = InputCache({k: v[:2] for k, v in tiny_cache.arrays.items()}, tiny_cache.cases[:2], tiny_cache.config)
+    cfg = replace(fine, train=replace(fine.train, batch=1, accum=1, epochs=1))
+    msgs = []
+    train(cfg, two, two, tmp_path / "ft", acc_every=0, progress=False, max_seconds=0.0, log=msgs.append, plot=False,
+          init=tmp_path / "src.pt")
+    assert any("starting from" in m for m in msgs)
+    wider = replace(tiny_cfg, net=replace(tiny_cfg.net, width=24))
+    with pytest.raises(GopiInputError, match="init"):
+        init_network(GopiNet(wider), tmp_path / "src.pt")

@@ -11,7 +11,7 @@ import torch
 import gopi_geo
 from gopi_geo.errors import GopiInputError
 from gopi_geo.scorer.gopi import weights as W
-from gopi_geo.scorer.gopi.config import METHODS, VARIANTS
+from gopi_geo.scorer.gopi.config import METHODS, POLISH_VARIANT, VARIANTS
 from gopi_geo.scorer.gopi.model import GopiNet
 from gopi_geo.scorer.gopi.states import training_batch
 
@@ -57,7 +57,8 @@ def test_a_variant_without_shipped_weights_says_how_to_train_them(monkeypatch, t
 def test_every_method_is_registered_with_a_trained_variant():
     names = set(gopi_geo.available_methods())
     assert set(METHODS) | {"geo+scorer+refine"} <= names
-    assert {v for v, _ in METHODS.values()} == set(VARIANTS)
+    # every trained variant serves a method; "polish" serves the polishing stage
+    assert {v for v, _ in METHODS.values()} | {POLISH_VARIANT} == set(VARIANTS)
 
 
 def test_gopi_method_places_deterministically_and_checks_nothing(scene, cube_prior, tiny_weights):
@@ -125,6 +126,10 @@ def test_untrained_methods_follow_the_shipped_files(monkeypatch, tmp_path, tiny_
     monkeypatch.setattr(W, "SHIPPED", tmp_path)
     assert W.untrained_methods() == set(METHODS) | {"geo+scorer+refine"}
     (tmp_path / "gopi_dual.pt").write_bytes(tiny_weights[1].read_bytes())
+    # the polishing stage needs its own refiner ("polish"), not the dual weights
+    assert W.untrained_methods() == {"gopi-single", "vanilla", "regression", "gopi-nofruloss", "gopi-nofrupts",
+                                     "geo+scorer+refine"}
+    (tmp_path / "gopi_polish.pt").write_bytes(tiny_weights[1].read_bytes())
     assert W.untrained_methods() == {"gopi-single", "vanilla", "regression", "gopi-nofruloss", "gopi-nofrupts"}
 
 
