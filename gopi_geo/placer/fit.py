@@ -14,9 +14,8 @@ import numpy as np
 from ..camera import Camera
 from ..config import MaskPrior
 from ..geometry.collision import FurnitureGeometry
-from ..geometry.projection import rect_area, visible_rect, zbuffer_visibility
+from ..geometry.projection import project_posed, rect_area, visibility_at, visible_rect
 from ..geometry.scene import SceneGeometry
-from ..transforms import pose_points
 
 
 def rect_iou(rect: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -85,8 +84,9 @@ def visible_rects(geom: SceneGeometry, pts: np.ndarray, t: np.ndarray, yaw: np.n
     (impossible space: the pose is behind the room's structure)."""
     rects, behind = [], []
     for a in range(0, len(t), chunk):
-        W = pose_points(pts, t[a:a + chunk], yaw[a:a + chunk])
-        vis, pix, ok, z = zbuffer_visibility(geom.camera, W, geom.depth, geom.mask, eps)
+        # batched float32 projection without an (N, P, 3) world array: the fit is the hot loop
+        pix, z, ok = project_posed(geom.camera, pts, t[a:a + chunk], yaw[a:a + chunk])
+        vis = visibility_at(pix, z, ok, geom.depth, geom.mask, eps)
         rects.append(visible_rect(pix, vis, geom.camera.width))
         if behind_margin is not None:
             d = geom.depth.reshape(-1)[pix]
