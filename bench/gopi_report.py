@@ -1,0 +1,94 @@
+"""Figures of the learned-only GOPI variants (docs/gopi.md), printed, never asserted.
+
+    python bench/gopi_report.py variants [--runs runs/gopi]
+        the trained-variants table from RUNS/VARIANT/history.json: epochs, best val loss, the
+        training-time val inference (60 val cases: TransAcc@0.3 m / plain YawAcc@10 degrees) at
+        epochs 6 and 9 (equal budgets) and at the last epoch, minutes per epoch
+    python bench/gopi_report.py room-head --weights W --cache runs/gopi/cache_hard_tr_val.npz
+        whether the room-axis head is informative: on fixed perturbed val states, the error of
+        u_phi modulo 90 degrees against the true room axis (chance: median 22.5 degrees, 22 % under
+        10 degrees), next to the yaw head's error
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+for _k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_k, "1")
+
+VARIANTS = ("dual", "single", "vanilla", "regression", "nofruloss", "nofrupts", "polish")
+
+
+def variants_table(runs: Path) -> str:
+    """The markdown table of the variants trained under ``runs``."""
+    rows = ["| variant | epochs | best val loss | Trans / Yaw @ ep 6 | @ ep 9 | @ last epoch | min / epoch |",
+            "|---|---|---|---|---|---|---|"]
+    for v in VARIANTS:
+        p = runs / v / "history.json"
+        if not p.is_file():
+            continue
+        h = json.loads(p.read_text())
+        best = min(h, key=lambda r: r["val"]["total"])
+        acc = {r["epoch"]: r["acc"] for r in h if r.get("acc")}
+
+        def at(e):
+            return f"{acc[e]['trans_acc']:.0f} / {acc[e]['yaw_acc']:.0f}" if e in acc else "-"
+
+        # "seconds" restarts with each resumed process: the median epoch-to-epoch time instead
+        d = [b["seconds"] - a["seconds"] for a, b in zip(h, h[1:]) if b["seconds"] > a["seconds"]]
+        per = np.median(d) / 60 if d else h[0]["seconds"] / 60
+        last = h[-1]["epoch"]
+        rows.append(f"| {v} | {last} | {best['val']['total']:.3f} (ep {best['epoch']}) | {at(6)} | {at(9)} | "
+                    f"{at(last)} | {per:.1f} |")
+    return "\n".join(rows)
+
+
+def room_head(weights: Path, cache_path: Path, n: int = 120, seed: int = 0) -> str:
+    """The room-axis head's and the yaw head's errors on ``n`` perturbed states of the cache."""
+    import torch
+
+    from gopi_geo.scorer.gopi.inputs import InputCache
+    from gopi_geo.scorer.gopi.states import training_batch
+    from gopi_geo.scorer.gopi.weights import load_weights
+
+    torch.set_num_threads(1)
+    net = load_weights(weights)
+    cache = InputCache.load(cache_path)
+    rng = np.random.default_rng(seed)
+    er, ey = [], []
+    with torch.no_grad():
+        for a in range(0, min(n, len(cache)), 8):
+            s, tg = training_batch(cache, list(range(a, min(a + 8, len(cache)))), rng, net.cfg)
+            o = net(s)
+            phi = torch.atan2(o["u_phi"][:, 1], o["u_phi"][:, 0]).numpy()
+            th = torch.atan2(o["u_theta"][:, 1], o["u_theta"][:, 0]).numpy()
+            d = (phi - tg.room_yaw.numpy()) % (np.pi / 2)
+            er += list(np.minimum(d, np.pi / 2 - d))
+            d = (th - tg.dyaw.numpy()) % (2 * np.pi)
+            ey += list(np.minimum(d, 2 * np.pi - d))
+    er, ey = np.degrees(er), np.degrees(ey)
+    return (f"{len(er)} states\nroom axis error mod 90: median {np.median(er):.1f} deg (chance 22.5), "
+            f"under 10 deg {np.mean(er < 10) * 100:.0f} % (chance 22 %)\n"
+            f"yaw head error: median {np.median(ey):.1f} deg, under 10 deg {np.mean(ey < 10) * 100:.0f} %")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="what", required=True)
+    v = sub.add_parser("variants")
+    v.add_argument("--runs", type=Path, default=Path("runs/gopi"))
+    r = sub.add_parser("room-head")
+    r.add_argument("--weights", type=Path, default=Path("runs/gopi/dual/weights.pt"))
+    r.add_argument("--cache", type=Path, default=Path("runs/gopi/cache_hard_tr_val.npz"))
+    r.add_argument("--n", type=int, default=120)
+    a = ap.parse_args(argv)
+    print(variants_table(a.runs) if a.what == "variants" else room_head(a.weights, a.cache, a.n))
+
+
+if __name__ == "__main__":
+    main()
