@@ -326,6 +326,17 @@ def summarize(records: list[dict], presets=tuple(M.PRESETS.values())) -> dict:
     return out
 
 
+CI_FLAGS = [("overall", "Overall"), ("trans", "Trans@0.3m"), ("yaw", "Yaw@10°"), ("yaw_sym", "YawSym@10°")]
+
+
+def _ci(rate: float, n: int) -> str:
+    """'rate (lo–hi)' in percent with the 95 % Wilson interval of a rate (%) over n cases."""
+    if n <= 0 or rate is None or math.isnan(rate):
+        return "-"
+    lo, hi = M.wilson_interval(rate / 100.0 * n, n)
+    return f"{rate:.1f} ({100 * lo:.1f}–{100 * hi:.1f})"
+
+
 def _f(x, nd=1):
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{nd}f}"
 
@@ -343,6 +354,11 @@ def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
     for m, s in summary.items():
         r = s["rates"][preset]
         L.append(f"| {m} | " + " | ".join(_f(r[k]) for k, _ in cols) + f" | {s['error'] + s['timeout']} | {s['n']} |")
+    L += ["", f"## 95 % Wilson score intervals, {preset} thresholds (%)", "",
+          "| method | " + " | ".join(c for _, c in CI_FLAGS) + " | n |", "|---|" + "---|" * (len(CI_FLAGS) + 1)]
+    for m, s in summary.items():
+        r, n = s["rates"][preset], s["n"]
+        L.append(f"| {m} | " + " | ".join(_ci(r[k], n) for k, _ in CI_FLAGS) + f" | {n} |")
     L += ["", "## Overall by preset (%)", "", "| method | " + " | ".join(s for s in next(iter(summary.values()))["rates"]) + " |",
           "|---|" + "---|" * len(next(iter(summary.values()))["rates"])]
     for m, s in summary.items():

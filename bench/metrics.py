@@ -249,6 +249,18 @@ def measure(pose, case, ref, cfg: MetricConfig = MetricConfig()) -> dict:
     return m
 
 
+def wilson_interval(successes: float, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """The 95 % (z = 1.96) Wilson score interval (lo, hi) of a success rate, as fractions in [0, 1];
+    (nan, nan) for n = 0. Honest near 0 and 1 and for small n, unlike the normal approximation."""
+    if n <= 0:
+        return float("nan"), float("nan")
+    p = successes / n
+    d = 1.0 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return max(0.0, c - h), min(1.0, c + h)
+
+
 FLAGS = ("support", "collision", "frustum", "overall", "trans", "yaw", "yaw_sym", "ff_collision", "overall_ff")
 
 

@@ -99,6 +99,8 @@ def test_compare_end_to_end(data, tmp_path, monkeypatch):
     # the report files
     table = (out / "table.md").read_text()
     assert "| gt | 100.0 | 100.0 | 100.0 | 100.0 | 100.0 | 100.0 |" in table
+    # 2 of 2 cases: the Wilson interval's lower end is 2 / (2 + 1.96^2) = 34.2 %
+    assert "| gt | 100.0 (34.2–100.0) | 100.0 (34.2–100.0) | 100.0 (34.2–100.0) | 100.0 (34.2–100.0) | 2 |" in table
     kinds = {r["orientation"] for r in res["records"] if r["method"] == "gt"}
     assert kinds <= {"fixed", "free", "symmetric", "symmetric_180", "unspecified"} and kinds
     assert "## Yaw by target orientation" in table and sum(g["n"] for g in S["gt"]["by_orientation"].values()) == 2

@@ -232,3 +232,20 @@ def test_orientation_kind():
     assert orientation_kind("chair", True) == "free"
     assert orientation_kind("sofa", False) == "fixed"
     assert orientation_kind("sofa", None) == "unspecified"
+
+
+def test_wilson_interval_matches_hand_computed_values():
+    from gopi_geo.bench.metrics import wilson_interval
+
+    # 0 of 10: the upper end is z^2 / (n + z^2); 10 of 10 mirrors it
+    lo, hi = wilson_interval(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(3.841459 / 13.841459, abs=1e-6)
+    lo, hi = wilson_interval(10, 10)
+    assert hi == pytest.approx(1.0) and lo == pytest.approx(10 / 13.841459, abs=1e-6)
+    # 5 of 10: the textbook (0.2366, 0.7634), symmetric about 0.5
+    lo, hi = wilson_interval(5, 10)
+    assert (lo, hi) == (pytest.approx(0.23659, abs=1e-4), pytest.approx(0.76341, abs=1e-4))
+    # the README's 92.7 % of 1,527: 91.3-93.9 %
+    lo, hi = wilson_interval(0.927 * 1527, 1527)
+    assert (round(100 * lo, 1), round(100 * hi, 1)) == (91.3, 93.9)
+    assert all(math.isnan(x) for x in wilson_interval(0, 0))
