@@ -8,6 +8,10 @@
         whether the room-axis head is informative: on fixed perturbed val states, the error of
         u_phi modulo 90 degrees against the true room axis (chance: median 22.5 degrees, 22 % under
         10 degrees), next to the yaw head's error
+    python bench/gopi_report.py polish-options --weights W --data data/hard_val --limit 100 --out DIR
+        the val choice of the polishing stage's options: geo+scorer and geo+scorer+refine with
+        translation only <= 15 cm (the default), translation and yaw <= 15 cm, translation and yaw
+        <= 30 cm, in one `bench compare` run (DIR/table.md)
 """
 from __future__ import annotations
 
@@ -77,6 +81,29 @@ def room_head(weights: Path, cache_path: Path, n: int = 120, seed: int = 0) -> s
             f"yaw head error: median {np.median(ey):.1f} deg, under 10 deg {np.mean(ey < 10) * 100:.0f} %")
 
 
+POLISH_OPTIONS = {"refine-t15": {"refine_yaw": False, "max_move": 0.15},
+                  "refine-ty15": {"refine_yaw": True, "max_move": 0.15},
+                  "refine-ty30": {"refine_yaw": True, "max_move": 0.30}}
+
+
+def polish_options(weights: Path, data: Path, split: str, limit: int, out: Path) -> str:
+    """geo+scorer and the POLISH_OPTIONS settings of geo+scorer+refine (refiner ``weights``) on the
+    first ``limit`` cases of ``data``'s ``split``; returns the report's table."""
+    from functools import partial
+
+    from gopi_geo import methods
+    from gopi_geo.bench.compare import CompareConfig, compare
+    from gopi_geo.scorer.gopi.polish import PolishConfig, geo_scorer_refine
+
+    for name, kw in POLISH_OPTIONS.items():
+        fn = partial(geo_scorer_refine, polish_config=PolishConfig(**kw))
+        methods.register_method(name, lambda scene, furniture, *, seed=0, k=None, config=None, weights=None, _fn=fn:
+                                _fn(scene, furniture, seed=seed, k=k, config=config, weights=str(weights)))
+    compare(str(data), split, ["geo+scorer", *POLISH_OPTIONS], str(out), CompareConfig(workers=1, limit=limit),
+            progress=True)
+    return (out / "table.md").read_text()
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="what", required=True)
@@ -86,8 +113,19 @@ def main(argv=None):
     r.add_argument("--weights", type=Path, default=Path("runs/gopi/dual/weights.pt"))
     r.add_argument("--cache", type=Path, default=Path("runs/gopi/cache_hard_tr_val.npz"))
     r.add_argument("--n", type=int, default=120)
+    o = sub.add_parser("polish-options")
+    o.add_argument("--weights", type=Path, default=Path("runs/gopi/polish/weights.pt"))
+    o.add_argument("--data", type=Path, default=Path("data/hard_val"))
+    o.add_argument("--split", default="val")
+    o.add_argument("--limit", type=int, default=100)
+    o.add_argument("--out", type=Path, default=Path("runs/gopi/val_polish_options"))
     a = ap.parse_args(argv)
-    print(variants_table(a.runs) if a.what == "variants" else room_head(a.weights, a.cache, a.n))
+    if a.what == "variants":
+        print(variants_table(a.runs))
+    elif a.what == "room-head":
+        print(room_head(a.weights, a.cache, a.n))
+    else:
+        print(polish_options(a.weights, a.data, a.split, a.limit, a.out))
 
 
 if __name__ == "__main__":
