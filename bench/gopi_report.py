@@ -12,6 +12,9 @@
         the val choice of the polishing stage's options: geo+scorer and geo+scorer+refine with
         translation only <= 15 cm (the default), translation and yaw <= 15 cm, translation and yaw
         <= 30 cm, in one `bench compare` run (DIR/table.md)
+    python bench/gopi_report.py table REPORT [--methods a,b,...]
+        the side-by-side table of a `bench compare` report (README): Supp / Coll / Frus, Overall,
+        TransAcc, YawAcc with their 95 % Wilson intervals, YawSym, median seconds a case
 """
 from __future__ import annotations
 
@@ -104,6 +107,27 @@ def polish_options(weights: Path, data: Path, split: str, limit: int, out: Path)
     return (out / "table.md").read_text()
 
 
+def side_by_side(report: Path, methods: list[str] | None = None) -> str:
+    """Markdown rows of ``report``/results.json, medium thresholds, in ``methods`` order (default: the run's)."""
+    from gopi_geo.bench.metrics import wilson_interval
+
+    S = json.loads((report / "results.json").read_text())["summary"]
+    rows = ["| method | Supp | Coll | Frus | Overall | Trans@0.3m | Yaw@10° | YawSym@10° | s / case |",
+            "|---|---|---|---|---|---|---|---|---|"]
+
+    def ci(rate, n):
+        lo, hi = wilson_interval(rate / 100 * n, n)
+        return f"{rate:.1f} ({100 * lo:.1f}–{100 * hi:.1f})"
+
+    for m in methods or list(S):
+        r, n = S[m]["rates"]["medium"], S[m]["n"]
+        lat = S[m]["latency_s"]["median"]
+        rows.append(f"| {m} | {r['support']:.1f} | {r['collision']:.1f} | {r['frustum']:.1f} | {ci(r['overall'], n)} | "
+                    f"{ci(r['trans'], n)} | {ci(r['yaw'], n)} | {r['yaw_sym']:.1f} | "
+                    f"{'-' if not lat else f'{lat:.2f}'} |")
+    return "\n".join(rows)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="what", required=True)
@@ -119,8 +143,13 @@ def main(argv=None):
     o.add_argument("--split", default="val")
     o.add_argument("--limit", type=int, default=100)
     o.add_argument("--out", type=Path, default=Path("runs/gopi/val_polish_options"))
+    t = sub.add_parser("table")
+    t.add_argument("report", type=Path)
+    t.add_argument("--methods", default=None)
     a = ap.parse_args(argv)
-    if a.what == "variants":
+    if a.what == "table":
+        print(side_by_side(a.report, a.methods.split(",") if a.methods else None))
+    elif a.what == "variants":
         print(variants_table(a.runs))
     elif a.what == "room-head":
         print(room_head(a.weights, a.cache, a.n))
