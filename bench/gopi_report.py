@@ -119,6 +119,9 @@ def side_by_side(report: Path, methods: list[str] | None = None) -> str:
         lo, hi = wilson_interval(rate / 100 * n, n)
         return f"{rate:.1f} ({100 * lo:.1f}–{100 * hi:.1f})"
 
+    missing = [m for m in methods or [] if m not in S]
+    if missing:
+        raise SystemExit(f"{report}: no method {', '.join(missing)} (it has {', '.join(S)})")
     for m in methods or list(S):
         r, n = S[m]["rates"]["medium"], S[m]["n"]
         lat = S[m]["latency_s"]["median"]
