@@ -54,7 +54,8 @@ def _pixels(camera: Camera, x, y, z):
         u = np.rint(x * iz * np.float32(camera.fx) + np.float32(camera.cx))
         v = np.rint(y * iz * np.float32(camera.fy) + np.float32(camera.cy))
     ok = (z > 1e-6) & (u >= 0) & (u < camera.width) & (v >= 0) & (v < camera.height)
-    pix = (v.astype(np.int64) * camera.width + u.astype(np.int64)) if u.size else np.zeros(u.shape, np.int64)
+    with np.errstate(invalid="ignore"):  # NaN / inf coordinates cast to garbage, zeroed below (not ok)
+        pix = (v.astype(np.int64) * camera.width + u.astype(np.int64)) if u.size else np.zeros(u.shape, np.int64)
     np.copyto(pix, 0, where=~ok)
     return pix, z, ok
 
