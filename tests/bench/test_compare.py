@@ -9,9 +9,7 @@ import pytest
 
 from gopi_geo import methods
 from gopi_geo.bench import compare as C
-from gopi_geo.bench.boxroom import example_case
 from gopi_geo.errors import GopiInputError
-from gopi_geo.io import save_case
 from gopi_geo.types import Placement, Pose
 
 
@@ -29,13 +27,8 @@ def _offset(scene, furniture, **options):
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory):
-    root = tmp_path_factory.mktemp("bench")
-    case, ref = example_case(160, 120)
-    for i in range(2):
-        save_case(case, root / "test" / f"case_{i}", ref)
-    (root / "manifest.json").write_text(json.dumps({"splits": {"test": ["test/case_0", "test/case_1"]}}))
-    return root
+def data(make_bench):
+    return make_bench("bench", 2)
 
 
 def test_registry(monkeypatch):

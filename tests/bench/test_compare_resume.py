@@ -11,9 +11,7 @@ from click.testing import CliRunner
 
 from gopi_geo import methods
 from gopi_geo.bench import compare as C
-from gopi_geo.bench.boxroom import example_case
 from gopi_geo.errors import GopiInputError
-from gopi_geo.io import save_case
 from gopi_geo.types import Placement, Pose
 
 CALLS: list[str] = []  # (in-process runs) the cases each test method was called on
@@ -44,13 +42,8 @@ def _sigint_third(scene, furniture, **options):
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory):
-    root = tmp_path_factory.mktemp("bench_resume")
-    case, ref = example_case(160, 120)
-    for i in range(3):
-        save_case(case, root / "test" / f"case_{i}", ref)
-    (root / "manifest.json").write_text(json.dumps({"splits": {"test": [f"test/case_{i}" for i in range(3)]}}))
-    return root
+def data(make_bench):
+    return make_bench("bench_resume", 3)
 
 
 @pytest.fixture
