@@ -329,7 +329,7 @@ def summarize(records: list[dict], presets=tuple(M.PRESETS.values())) -> dict:
 CI_FLAGS = [("overall", "Overall"), ("trans", "Trans@0.3m"), ("yaw", "Yaw@10°"), ("yaw_sym", "YawSym@10°")]
 
 
-def _ci(rate: float, n: int) -> str:
+def format_rate_ci(rate: float, n: int) -> str:
     """'rate (lo–hi)' in percent with the 95 % Wilson interval of a rate (%) over n cases."""
     if n <= 0 or rate is None or math.isnan(rate):
         return "-"
@@ -358,7 +358,7 @@ def table_md(summary: dict, preset: str = "medium", title: str = "") -> str:
           "| method | " + " | ".join(c for _, c in CI_FLAGS) + " | n |", "|---|" + "---|" * (len(CI_FLAGS) + 1)]
     for m, s in summary.items():
         r, n = s["rates"][preset], s["n"]
-        L.append(f"| {m} | " + " | ".join(_ci(r[k], n) for k, _ in CI_FLAGS) + f" | {n} |")
+        L.append(f"| {m} | " + " | ".join(format_rate_ci(r[k], n) for k, _ in CI_FLAGS) + f" | {n} |")
     L += ["", "## Overall by preset (%)", "", "| method | " + " | ".join(s for s in next(iter(summary.values()))["rates"]) + " |",
           "|---|" + "---|" * len(next(iter(summary.values()))["rates"])]
     for m, s in summary.items():

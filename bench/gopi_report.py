@@ -109,15 +109,11 @@ def polish_options(weights: Path, data: Path, split: str, limit: int, out: Path)
 
 def side_by_side(report: Path, methods: list[str] | None = None) -> str:
     """Markdown rows of ``report``/results.json, medium thresholds, in ``methods`` order (default: the run's)."""
-    from gopi_geo.bench.metrics import wilson_interval
+    from gopi_geo.bench.compare import format_rate_ci as ci
 
     S = json.loads((report / "results.json").read_text())["summary"]
     rows = ["| method | Supp | Coll | Frus | Overall | Trans@0.3m | Yaw@10° | YawSym@10° | s / case |",
             "|---|---|---|---|---|---|---|---|---|"]
-
-    def ci(rate, n):
-        lo, hi = wilson_interval(rate / 100 * n, n)
-        return f"{rate:.1f} ({100 * lo:.1f}–{100 * hi:.1f})"
 
     missing = [m for m in methods or [] if m not in S]
     if missing:

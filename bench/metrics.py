@@ -89,8 +89,6 @@ def orientation_kind(category: str, free_orientation: bool | None) -> str:
 
 
 # ----------------------------------------------------------------------------- helpers
-
-
 def object_points(furniture: FurniturePrior, max_points: int = 40_000) -> np.ndarray:
     """(N, 3) object-frame points that stand for the furniture's shape: its fused points plus its mesh
     vertices when it has a mesh (exact corners), subsampled by a fixed stride above ``max_points``."""
