@@ -15,6 +15,11 @@
     python bench/gopi_report.py table REPORT [--methods a,b,...]
         the side-by-side table of a `bench compare` report (README): Supp / Coll / Frus, Overall,
         TransAcc, YawAcc with their 95 % Wilson intervals, YawSym, median seconds a case
+    python bench/gopi_report.py gopi-cue REPORT --data DATA
+        an offline estimate (run it on val only) of GOPI's translation as a ranking cue, from the
+        saved placements of a report with both geo+scorer and gopi: TransAcc@0.3 m of geo+scorer's
+        pick, of gopi, and of keeping geo+scorer's pick unless it is more than r (xy) from GOPI's
+        translation, then taking the nearest of its returned poses (the result and alternatives)
 """
 from __future__ import annotations
 
@@ -127,6 +132,33 @@ def side_by_side(report: Path, methods: list[str] | None = None) -> str:
     return "\n".join(rows)
 
 
+def gopi_cue(report: Path, data: Path, radii=(0.1, 0.2, 0.3, 0.5)) -> str:
+    """The offline estimate of the module docstring on every case with both placements."""
+    from gopi_geo.types import Placement
+
+    hit = {"geo+scorer": 0, "gopi": 0, **{f"keep within {r} m": 0 for r in radii}}
+    n = 0
+    for f in sorted((report / "placements" / "geo+scorer").glob("*.json")):
+        g = report / "placements" / "gopi" / f.name
+        if not g.is_file():
+            continue
+        split, case = f.stem.split("__", 1)
+        t_ref = np.asarray(json.loads((data / split / case / "reference.json").read_text())["pose"]["t"])
+        P, G = Placement.load(f), Placement.load(g)
+        poses = [np.asarray(P.pose.t)] + [np.asarray(a.pose.t) for a in P.alternatives]
+        tg = np.asarray(G.pose.t)
+        d = [float(np.linalg.norm((t - tg)[:2])) for t in poses]
+        near = int(np.argmin(d))
+        n += 1
+        hit["geo+scorer"] += np.linalg.norm(poses[0] - t_ref) <= 0.3
+        hit["gopi"] += np.linalg.norm(tg - t_ref) <= 0.3
+        for r in radii:
+            hit[f"keep within {r} m"] += np.linalg.norm(poses[0 if d[0] <= r else near] - t_ref) <= 0.3
+    if not n:
+        raise SystemExit(f"{report}: no case has both a geo+scorer and a gopi placement")
+    return f"{n} cases, TransAcc@0.3m: " + ", ".join(f"{k} {100 * v / n:.1f}" for k, v in hit.items())
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="what", required=True)
@@ -145,8 +177,13 @@ def main(argv=None):
     t = sub.add_parser("table")
     t.add_argument("report", type=Path)
     t.add_argument("--methods", default=None)
+    c = sub.add_parser("gopi-cue")
+    c.add_argument("report", type=Path)
+    c.add_argument("--data", type=Path, required=True)
     a = ap.parse_args(argv)
-    if a.what == "table":
+    if a.what == "gopi-cue":
+        print(gopi_cue(a.report, a.data))
+    elif a.what == "table":
         print(side_by_side(a.report, a.methods.split(",") if a.methods else None))
     elif a.what == "variants":
         print(variants_table(a.runs))
