@@ -316,6 +316,16 @@ class CandidateConfig:
     fit_chunk: int = 1024  # poses projected per batch (bounds the (chunk, points) arrays)
     wall_push: float = 0.3  # m: a floor pose cutting a seen wall by up to this moves out of it (0: off)
     wall_gap: float = 0.025  # m left between a moved pose's nearest corner and the wall
+    # wall-backed floor furniture: each checked pose facing away from a seen wall also gets a copy
+    # moved back along the viewing ray onto that wall, by wall_pull_min to wall_pull metres (0: off;
+    # hard val geo+scorer TransAcc 80.3 -> 82.3 with the first-wave scorer, 0.5 / 0.8 / 1.2 m level) ...
+    wall_pull: float = 0.8
+    wall_pull_min: float = 0.05
+    # ... to this gap: a seen wall is a few cm off the true one (depth noise, a tilted reported
+    # camera), and 2.5 cm put a pulled copy into it on 5 of 300 hard-val cases (0.025 / 0.05 / 0.08:
+    # Overall 92.0 / 92.3 / 92.7)
+    wall_pull_gap: float = 0.08
+    wall_pull_max_deg: float = 30.0  # ... when its front is within this many degrees of the wall's normal
 
 
 @dataclass(frozen=True)

@@ -154,6 +154,41 @@ def wall_contact(walls: list, footprint: np.ndarray, t: np.ndarray, yaw: np.ndar
     return t, moved
 
 
+def wall_pull(walls: list, footprint: np.ndarray, t: np.ndarray, yaw: np.ndarray, cam_xy: np.ndarray,
+              extent_margin: float, gap: float, max_pull: float, max_angle: float, min_pull: float):
+    """Copies of wall-backed poses moved back along the viewing ray onto the wall behind them: a
+    pose that faces an observed wall's inward normal (within ``max_angle`` radians) with that wall
+    behind it is moved away from the camera (``cam_xy`` (2,)) until its nearest footprint corner is
+    ``gap`` in front of the wall, when that takes between ``min_pull`` and ``max_pull`` metres and
+    the moved corners stay within the wall's extent widened by ``extent_margin``; the nearest such
+    wall wins. footprint (C, 2) object-frame xy corners, t (N, 3), yaw (N,). Returns (index (M,)
+    of the poses copied, t (M, 3) of the copies). World xy, metres."""
+    t = np.asarray(t, dtype=np.float64)
+    best = np.full(len(t), np.inf)
+    if not walls or not len(t):
+        return np.zeros(0, np.int64), np.zeros((0, 3))
+    u = t[:, :2] - np.asarray(cam_xy, np.float64)[None]
+    u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)  # (N, 2) the viewing ray in xy
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    fx, fy = rotate_xy(footprint[:, 0], footprint[:, 1], c, s)  # (N, C)
+    xy = np.stack([fx + t[:, :1], fy + t[:, 1:2]], -1)  # (N, C, 2)
+    forward = np.c_[np.cos(yaw), np.sin(yaw)]
+    for w in walls:
+        n = w.normal_xy
+        un = u @ n  # < 0: moving along the ray approaches the wall
+        facing = forward @ n >= np.cos(max_angle)
+        d = w.distance_xy(xy).min(1)
+        step = np.where(un < -0.2, (d - gap) / np.maximum(-un, 1e-9), np.inf)  # metres along the ray
+        moved = xy + step[:, None, None] * u[:, None, :]
+        inside = w.spans(w.along(np.where(np.isfinite(moved), moved, 0.0)), extent_margin).all(1)
+        ok = facing & inside & (step >= min_pull) & (step <= max_pull)
+        best = np.where(ok & (step < best), step, best)
+    idx = np.flatnonzero(np.isfinite(best))
+    out = t[idx].copy()
+    out[:, :2] += best[idx, None] * u[idx]
+    return idx, out
+
+
 def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config: PlacerConfig,
              rng: np.random.Generator, fallbacks: list) -> Candidates:
     """The candidates that get the full checks: coarse grid, projection fit to M, ``refine_rounds``
@@ -250,6 +285,23 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
         picks += [dedupe(order[ybin[order] == b], T, Y, n, cfg.dedupe_cell, np.radians(cfg.dedupe_yaw_deg))
                   for b in np.unique(ybin)]
     pick = np.unique(np.concatenate(picks)) if len(orders) > 1 else np.concatenate(picks)
+    if cfg.wall_pull > 0 and furn.support == "floor" and is_wall_backed(category):
+        # a loose M leaves the depth along the viewing ray open by decimetres, and its most typical
+        # margins put furniture that stands against a wall in front of it: the checked set also gets
+        # each wall-backed pick moved back along the ray onto the wall behind it (the ranking decides)
+        (x0, y0), (x1, y1) = furn.bounds[0, :2], furn.bounds[1, :2]
+        corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+        src, pt = wall_pull(geom.walls, corners, T[pick], Y[pick], geom.camera.center[:2], geom.wall_extent_margin,
+                            cfg.wall_pull_gap, cfg.wall_pull, np.radians(cfg.wall_pull_max_deg), cfg.wall_pull_min)
+        if len(src):
+            py = Y[pick][src]
+            pt = on_support(pt)
+            ps = fit(pt, py)
+            T, Y = np.concatenate([T, pt]), np.concatenate([Y, py])
+            score, fit_iou = np.concatenate([score, ps]), np.concatenate([fit_iou, ious.pop()])
+            new = len(T) - len(pt) + dedupe(np.arange(len(pt)), pt, py, len(pt), cfg.dedupe_cell,
+                                            np.radians(cfg.dedupe_yaw_deg))
+            pick = np.concatenate([pick, new])
     if cfg.mask == "iou":
         return Candidates(T[pick], wrap_angle(Y[pick]), score[pick], int(n_generated), bool(free_z))
     # per seen side, relative to the case's best: 1 for the most typical margins, e^-0.5 one sd off per side

@@ -211,6 +211,33 @@ def test_wall_contact_moves_poses_out_of_a_wall_and_leaves_the_rest():
     np.testing.assert_allclose(out[0], [2.725, 1.475, 0.0])
 
 
+def test_wall_pull_copies_wall_backed_poses_back_along_the_viewing_ray_onto_the_wall():
+    from gopi_geo.geometry.walls import Wall
+    from gopi_geo.placer.candidates import wall_pull
+
+    # the wall x = 3 facing -x (inner normal (-1, 0)), observed for y in [-2, 2]; camera at the origin
+    wall = Wall(np.array([-1.0, 0.0, 0.0, 3.0]), np.array([-2.0, 2.0]), np.array([0.0, 2.5]), 500)
+    fp = np.array([[-0.25, -0.5], [0.25, -0.5], [0.25, 0.5], [-0.25, 0.5]])
+    t = np.array([[2.30, 0.0, 0.1],   # back 0.45 m in front of the wall, on the ray: pulled 0.425 m
+                  [2.30, 0.6, 0.1],   # off the axis: along its ray, 0.425 / cos(ray, normal) metres
+                  [2.30, 0.0, 0.1],   # faces the wall (yaw 0): no copy
+                  [1.50, 0.0, 0.1],   # 1.25 m in front: beyond max_pull 0.8
+                  [2.72, 0.0, 0.1],   # 3 cm in front: below min_pull 0.05
+                  [2.30, 2.8, 0.1]])  # the moved footprint leaves the wall's extent (+ 0.3 m)
+    yaw = np.array([np.pi, np.pi, 0.0, np.pi, np.pi, np.pi])
+    idx, out = wall_pull([wall], fp, t, yaw, np.zeros(2), 0.3, 0.025, 0.8, np.radians(30), 0.05)
+    assert idx.tolist() == [0, 1]
+    step = 0.425 / (2.3 / np.hypot(2.3, 0.6))
+    np.testing.assert_allclose(out, [[2.725, 0.0, 0.1], [2.725, 0.6 + step * 0.6 / np.hypot(2.3, 0.6), 0.1]])
+    # turned 40 degrees off the wall's normal: beyond max_angle, no copy
+    idx, _ = wall_pull([wall], fp, t[:1], np.array([np.pi + np.radians(40)]), np.zeros(2), 0.3, 0.025, 0.8,
+                       np.radians(30), 0.05)
+    assert len(idx) == 0
+    # no wall: nothing
+    idx, out = wall_pull([], fp, t, yaw, np.zeros(2), 0.3, 0.025, 0.8, np.radians(30), 0.05)
+    assert idx.shape == (0,) and out.shape == (0, 3)
+
+
 def test_placer_pushes_the_best_fit_out_of_the_wall_behind_it(cabinet):
     from gopi_geo.config import CandidateConfig, PlacerConfig
 
