@@ -147,3 +147,21 @@ def test_separate_wide_encoder_reads_the_wide_rows_and_round_trips(tmp_path):
     np.testing.assert_array_equal(back.score(X, P), m.score(X, P))
     with pytest.raises(GopiInputError, match="^P: wide_from=16"):
         CandidateScorer(hidden=8, epochs=1, wide_from=16).fit(X, P, groups, dist)
+
+
+@pytest.mark.parametrize("wide_from", [0, 3])
+def test_the_point_encoder_pools_as_max_over_the_points_of_the_per_point_mlp(wide_from):
+    import torch
+
+    from gopi_geo.scorer.model import _build_net
+
+    net = _build_net(4, 5, 16, True, wide_from)
+    g = torch.Generator().manual_seed(1)
+    x, p = torch.randn(7, 4, generator=g), torch.randn(7, 9, 5, generator=g)
+    with torch.no_grad():
+        if wide_from:
+            pooled = [net.point(p[:, :wide_from]).max(dim=1).values, net.wide_point(p[:, wide_from:]).max(dim=1).values]
+        else:
+            pooled = [net.point(p).max(dim=1).values]
+        want = net.head(torch.cat([net.desc(x), *pooled], dim=1)).squeeze(1)
+        torch.testing.assert_close(net(x, p), want, rtol=1e-6, atol=1e-6)
