@@ -129,6 +129,12 @@ def coarse_poses(geom: SceneGeometry, furn: FurnitureGeometry, config: PlacerCon
     return np.repeat(T, len(yaws), 0), np.tile(yaws, len(T)), free_z
 
 
+def footprint_corners(furn: FurnitureGeometry) -> np.ndarray:
+    """(4, 2) object-frame xy corners of the furniture's bounding box, metres."""
+    (x0, y0), (x1, y1) = furn.bounds[0, :2], furn.bounds[1, :2]
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+
+
 def wall_contact(walls: list, footprint: np.ndarray, t: np.ndarray, yaw: np.ndarray, extent_margin: float,
                  gap: float, max_push: float) -> tuple[np.ndarray, np.ndarray]:
     """Poses moved out of the walls they cut: a pose whose footprint corners lie less than ``gap``
@@ -178,7 +184,8 @@ def wall_pull(walls: list, footprint: np.ndarray, t: np.ndarray, yaw: np.ndarray
         un = u @ n  # < 0: moving along the ray approaches the wall
         facing = forward @ n >= np.cos(max_angle)
         d = w.distance_xy(xy).min(1)
-        step = np.where(un < -0.2, (d - gap) / np.maximum(-un, 1e-9), np.inf)  # metres along the ray
+        # metres along the ray; a ray within ~80 degrees of the wall's direction would slide along it
+        step = np.where(un < -0.2, (d - gap) / np.maximum(-un, 1e-9), np.inf)
         moved = xy + step[:, None, None] * u[:, None, :]
         inside = w.spans(w.along(np.where(np.isfinite(moved), moved, 0.0)), extent_margin).all(1)
         ok = facing & inside & (step >= min_pull) & (step <= max_pull)
@@ -193,8 +200,10 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
              rng: np.random.Generator, fallbacks: list) -> Candidates:
     """The candidates that get the full checks: coarse grid, projection fit to M, ``refine_rounds``
     of local grids around the ``n_refine`` best of every coarse yaw direction (plus, for seats, the
-    yaw facing the nearest furniture seen), snapped onto the room axes, then ``n_checked`` distinct
-    ones (an equal share per coarse yaw direction). Appends the fallbacks it used to ``fallbacks``."""
+    yaw facing the nearest furniture seen), snapped onto the room axes, moved out of the walls they
+    cut, then ``n_checked`` distinct ones (an equal share per coarse yaw direction) and, for
+    wall-backed floor furniture, their copies pulled back onto the wall behind (``wall_pull``).
+    Appends the fallbacks it used to ``fallbacks``."""
     cfg = config.candidates
     if cfg.mask not in MASK_MODES:
         raise GopiInputError("mask", f"must be one of {', '.join(MASK_MODES)}, got {cfg.mask!r}")
@@ -266,9 +275,8 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
     if cfg.wall_push > 0 and furn.support == "floor":
         # a loose M fixes the depth only roughly: a pose a few cm into a wall seen beside M stands in
         # front of it instead (the checks allow wall_tol of penetration, the truth has none)
-        (x0, y0), (x1, y1) = furn.bounds[0, :2], furn.bounds[1, :2]
-        corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-        T, moved = wall_contact(geom.walls, corners, T, Y, geom.wall_extent_margin, cfg.wall_gap, cfg.wall_push)
+        T, moved = wall_contact(geom.walls, footprint_corners(furn), T, Y, geom.wall_extent_margin, cfg.wall_gap,
+                                cfg.wall_push)
         if moved.any():
             T[moved] = on_support(T[moved])
             score[moved] = fit(T[moved], Y[moved])
@@ -289,9 +297,7 @@ def generate(geom: SceneGeometry, furn: FurnitureGeometry, category: str, config
         # a loose M leaves the depth along the viewing ray open by decimetres, and its most typical
         # margins put furniture that stands against a wall in front of it: the checked set also gets
         # each wall-backed pick moved back along the ray onto the wall behind it (the ranking decides)
-        (x0, y0), (x1, y1) = furn.bounds[0, :2], furn.bounds[1, :2]
-        corners = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-        src, pt = wall_pull(geom.walls, corners, T[pick], Y[pick], geom.camera.center[:2], geom.wall_extent_margin,
+        src, pt = wall_pull(geom.walls, footprint_corners(furn), T[pick], Y[pick], geom.camera.center[:2], geom.wall_extent_margin,
                             cfg.wall_pull_gap, cfg.wall_pull, np.radians(cfg.wall_pull_max_deg), cfg.wall_pull_min)
         if len(src):
             py = Y[pick][src]
