@@ -318,7 +318,7 @@ class CandidateConfig:
     wall_gap: float = 0.025  # m left between a moved pose's nearest corner and the wall
     # wall-backed floor furniture: each checked pose facing away from a seen wall also gets a copy
     # moved back along the viewing ray onto that wall, by wall_pull_min to wall_pull metres (0: off;
-    # hard val geo+scorer TransAcc 80.3 -> 82.3 with the first-wave scorer, 0.5 / 0.8 / 1.2 m level) ...
+    # hard val geo+scorer TransAcc 80.3 -> 82.3 with the shipped scorer, 0.5 / 0.8 / 1.2 m level) ...
     wall_pull: float = 0.8
     wall_pull_min: float = 0.05
     # ... to this gap: a seen wall is a few cm off the true one (depth noise, a tilted reported

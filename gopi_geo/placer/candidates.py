@@ -170,9 +170,9 @@ def wall_pull(walls: list, footprint: np.ndarray, t: np.ndarray, yaw: np.ndarray
     wall wins. footprint (C, 2) object-frame xy corners, t (N, 3), yaw (N,). Returns (index (M,)
     of the poses copied, t (M, 3) of the copies). World xy, metres."""
     t = np.asarray(t, dtype=np.float64)
-    best = np.full(len(t), np.inf)
     if not walls or not len(t):
         return np.zeros(0, np.int64), np.zeros((0, 3))
+    best = np.full(len(t), np.inf)  # metres along the ray to the nearest wall that takes the copy
     u = t[:, :2] - np.asarray(cam_xy, np.float64)[None]
     u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-9)  # (N, 2) the viewing ray in xy
     c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
